@@ -1,0 +1,17 @@
+# Fails when a file under estimator/ includes a header that would tie the hardware-capable
+# library to the simulator, the renderer, OpenCV, yaml-cpp or OpenGL/OSMesa.
+file(GLOB_RECURSE files "${ROOT}/*.hpp" "${ROOT}/*.h" "${ROOT}/*.cpp")
+set(bad "")
+foreach(f ${files})
+  file(STRINGS "${f}" lines REGEX "^[ \t]*#[ \t]*include")
+  foreach(l ${lines})
+    if(l MATCHES "[<\"](opencv2?/|yaml-cpp/|yaml\\.h|GL/|osmesa|OSMesa|evlink/(sim|render)/|hdf5|H5|zlib)")
+      string(APPEND bad "\n  ${f}: ${l}")
+    endif()
+  endforeach()
+endforeach()
+if(bad)
+  message(FATAL_ERROR "estimator/ must depend on Eigen and the standard library only:${bad}")
+endif()
+list(LENGTH files n)
+message(STATUS "estimator include hygiene: ${n} files clean")
