@@ -1,5 +1,5 @@
 // ECF ("Event Compression Format"), the codec of Metavision HDF5 files: each chunk of /CD/events
-// is one ECF buffer of at most kEcfMaxEvents CD events (docs/formats.md, research formats.md §6.1).
+// is one ECF buffer of at most kEcfMaxEvents CD events (layout summary in docs/formats.md).
 //
 // Buffer layout (little-endian): u32 header (event count << 2 | mode bits), u64 timestamp origin,
 // run-length coded timestamps, then coordinates and polarities in one of three layouts:
