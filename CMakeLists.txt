@@ -20,6 +20,14 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(EvlinkHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 COMPONENTS C)
+
+# A fuzz build instruments every evlink library for coverage, ASan and UBSan; the fuzz targets
+# themselves add the libFuzzer main (tests/fuzz).
+if(EVLINK_BUILD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 add_subdirectory(estimator)
 foreach(dir render sim apps)

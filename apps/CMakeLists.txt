@@ -1,6 +1,5 @@
 # File access beyond the std-only core (HDF5 + ECF, gzip), and the evlink command line.
 find_package(ZLIB REQUIRED)
-find_package(HDF5 COMPONENTS C)
 find_package(CLI11 CONFIG REQUIRED)
 
 file(GLOB_RECURSE fileio_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fileio/src/*.cpp)
