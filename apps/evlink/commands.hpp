@@ -10,9 +10,7 @@ namespace evlink::cli {
 
 void add_info_command(CLI::App& app);
 void add_convert_command(CLI::App& app);
-#ifdef EVLINK_HAVE_DECODE
 void add_decode_command(CLI::App& app);
-#endif
 #ifdef EVLINK_HAVE_SIM
 void add_render_command(CLI::App& app);
 #endif

@@ -14,9 +14,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "evlink 0.1.0");
   evlink::cli::add_info_command(app);
   evlink::cli::add_convert_command(app);
-#ifdef EVLINK_HAVE_DECODE
   evlink::cli::add_decode_command(app);
-#endif
 #ifdef EVLINK_HAVE_SIM
   evlink::cli::add_render_command(app);
 #endif

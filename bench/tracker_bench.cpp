@@ -1,0 +1,140 @@
+// Processing time per 4 ms packet of the trackers (the seed paper's processing-time figure,
+// GA-UKF against the per-event EKF of Wang et al.): the same synthetic packets of a blinking LED
+// moving on a 610 px circle at 3000 px/s, at bit rates of 1, 2.5, 5 and 10 kb/s with an edge every
+// bit and ~100 events per edge (as in the Wang et al. recordings: 54–175 events per bit), plus
+// 2000 background events/s near the blob. Each packet's accept() is timed with steady_clock; the
+// reported time is the sum over the stream's packets (manual time), and the counters give the
+// mean, p50, p99 and maximum per packet (µs) and the mean events per packet.
+//
+//   ./build/bench/tracker_bench --benchmark_counters_tabular=true
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "evlink/estimator/ekf_tracker.hpp"
+#include "evlink/estimator/ga_ukf.hpp"
+#include "testing/blob_generator.hpp"
+
+namespace {
+
+using evlink::TimeUs;
+using evlink::estimator::BlobEstimate;
+using evlink::testing::BlobPacket;
+using evlink::testing::BlobPath;
+using evlink::testing::BlobSpec;
+using evlink::testing::BlobStream;
+
+constexpr TimeUs kPacketUs = 4000;
+
+BlobSpec circle_spec(double bit_rate_hz) {
+  BlobSpec s;
+  s.seed = 2024;
+  s.path = BlobPath::kCircle;
+  s.radius_px = 305.0;
+  s.speed_px_per_s = 3000.0;
+  s.bit_rate_hz = bit_rate_hz;
+  s.events_per_edge = 100.0;
+  s.duration_us = 400'000;
+  return s;
+}
+
+BlobEstimate initial_of(const BlobSpec& spec) {
+  const evlink::testing::BlobTruth g = evlink::testing::blob_truth(spec, spec.t0);
+  BlobEstimate e;
+  e.t = spec.t0;
+  e.x = g.x;
+  e.y = g.y;
+  e.vx = g.vx;
+  e.vy = g.vy;
+  e.semi_major = g.semi_major;
+  e.semi_minor = g.semi_minor;
+  e.valid = true;
+  return e;
+}
+
+template <class TrackerT>
+void run_packets(benchmark::State& state, TrackerT& tracker) {
+  const BlobSpec spec = circle_spec(static_cast<double>(state.range(0)));
+  const BlobStream stream = evlink::testing::generate_blob_events(spec);
+  const std::vector<BlobPacket> packets =
+      evlink::testing::split_packets(stream.events, spec.t0, spec.t0 + spec.duration_us, kPacketUs);
+  const BlobEstimate init = initial_of(spec);
+  std::vector<double> per_packet_us;
+  per_packet_us.reserve(packets.size() * 16);
+  std::uint64_t events = 0;
+  for (auto _ : state) {
+    tracker.reset(init);
+    double total_s = 0.0;
+    for (const BlobPacket& p : packets) {
+      const auto t0 = std::chrono::steady_clock::now();
+      tracker.accept(p.events, p.t_end);
+      const auto t1 = std::chrono::steady_clock::now();
+      const double s = std::chrono::duration<double>(t1 - t0).count();
+      total_s += s;
+      per_packet_us.push_back(s * 1e6);
+      events += p.events.size();
+    }
+    benchmark::DoNotOptimize(tracker.estimate());
+    state.SetIterationTime(total_s);
+  }
+  std::sort(per_packet_us.begin(), per_packet_us.end());
+  const auto at = [&per_packet_us](double q) {
+    const auto i = static_cast<std::size_t>(q * static_cast<double>(per_packet_us.size() - 1));
+    return per_packet_us[i];
+  };
+  double sum = 0.0;
+  for (const double v : per_packet_us) sum += v;
+  state.counters["us_per_packet"] = sum / static_cast<double>(per_packet_us.size());
+  state.counters["p50_us"] = at(0.50);
+  state.counters["p99_us"] = at(0.99);
+  state.counters["max_us"] = per_packet_us.back();
+  state.counters["events_per_packet"] =
+      static_cast<double>(stream.events.size()) / static_cast<double>(packets.size());
+  state.SetItemsProcessed(static_cast<std::int64_t>(events));
+}
+
+void bm_gaukf_packets(benchmark::State& state) {
+  evlink::estimator::GaUkf tracker;
+  run_packets(state, tracker);
+}
+
+void bm_ekf_packets(benchmark::State& state) {
+  // spin-dot P0/Q so that the EKF keeps the 3000 px/s blob in its gate (the per-event cost does
+  // not depend on the configuration, but the number of associated events does).
+  evlink::estimator::EkfTracker tracker(evlink::estimator::EkfTrackerConfig::spin_dot());
+  run_packets(state, tracker);
+}
+
+// One packet of ~10^6 events (1000 edges × 1000 events in 4 ms) through the GA-UKF.
+void bm_gaukf_burst(benchmark::State& state) {
+  BlobSpec spec;
+  spec.speed_px_per_s = 0.0;
+  spec.x0 = 640;
+  spec.y0 = 360;
+  spec.duration_us = 4000;
+  spec.bit_rate_hz = 250'000.0;
+  spec.events_per_edge = 1000.0;
+  spec.edge_latency_us = 1.0;
+  const BlobStream stream = evlink::testing::generate_blob_events(spec);
+  const BlobEstimate init = initial_of(spec);
+  evlink::estimator::GaUkf tracker;
+  for (auto _ : state) {
+    tracker.reset(init);
+    tracker.accept(stream.events, spec.duration_us - 1);
+    benchmark::DoNotOptimize(tracker.estimate());
+  }
+  state.counters["events_per_packet"] = static_cast<double>(stream.events.size());
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(stream.events.size()));
+}
+
+}  // namespace
+
+BENCHMARK(bm_gaukf_packets)->Arg(1000)->Arg(2500)->Arg(5000)->Arg(10000)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(bm_ekf_packets)->Arg(1000)->Arg(2500)->Arg(5000)->Arg(10000)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(bm_gaukf_burst)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();

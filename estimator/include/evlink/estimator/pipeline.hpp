@@ -1,0 +1,148 @@
+// The receiver pipeline of the paper (Fig. "system architecture"):
+//
+//   packets (default 4 ms) → GridSpatialFilter (ROI from the tracker's prediction)
+//     → Tracker (GA-UKF, EKF baseline or Euclidean UKF) → events inside the tracked blob
+//     → shared SPSC buffer → OokDecoder → text
+//
+// plus Acquisition, which finds the transmitter with no prior and re-initialises the track when
+// the tracker reports it lost (the paper leaves this open).
+//
+// Two execution modes with identical output: single-threaded (deterministic, for tests and
+// sweeps) and two threads (tracking in the caller's thread, decoding in a worker) joined by the
+// shared buffer, as in the paper. The decoder sees the same sequence of (event, tick) items in
+// both modes; when the buffer is full the tracking side waits (Config::drop_when_full = false,
+// default) or drops and counts (true: real-time operation that must never stall the camera).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include "evlink/core/event.hpp"
+#include "evlink/estimator/acquisition.hpp"
+#include "evlink/estimator/ekf_tracker.hpp"
+#include "evlink/estimator/euclidean_ukf.hpp"
+#include "evlink/estimator/ga_ukf.hpp"
+#include "evlink/estimator/grid_filter.hpp"
+#include "evlink/estimator/ook_decoder.hpp"
+#include "evlink/estimator/spsc_ring.hpp"
+#include "evlink/estimator/tracker.hpp"
+
+namespace evlink::estimator {
+
+enum class TrackerKind { kGaUkf, kEkf, kUkf };
+
+/// "gaukf", "ekf", "ukf" → kind; throws ConfigError("tracker", …) otherwise.
+[[nodiscard]] TrackerKind parse_tracker_kind(std::string_view name);
+[[nodiscard]] std::string_view tracker_kind_name(TrackerKind kind) noexcept;
+
+struct PipelineConfig {
+  Geometry geometry = kEvk4Geometry;
+  TimeUs packet_us = 4000;  ///< packet length (µs), 100 µs … 1 s; the paper uses 4 ms
+  TrackerKind tracker = TrackerKind::kGaUkf;
+  GaUkf::Config gaukf{};
+  EkfTracker::Config ekf{};
+  EuclideanUkf::Config ukf{};
+  GridSpatialFilter::Config filter{};
+  Acquisition::Config acquisition{};
+  OokDecoder::Config decoder{};
+  /// Region of interest for the spatial filter: roi_axes × semi-major axis + roi_std × position
+  /// std + the distance moved in one packet (px).
+  double roi_axes = 4.0;
+  double roi_std = 3.0;
+  /// Events go to the decoder when their Mahalanobis distance from the tracked blob (de-skewed
+  /// with the estimated velocity to the event's time) is below region_sigma (blob std units),
+  /// with the blob's axes floored at region_floor_px.
+  double region_sigma = 2.5;
+  double region_floor_px = 1.0;
+  bool threaded = false;                   ///< decode in a second thread
+  std::size_t shared_buffer_items = 1 << 18;  ///< SPSC capacity (items of 16 B)
+  bool drop_when_full = false;             ///< threaded: drop (and count) instead of waiting
+  bool keep_packet_records = true;         ///< keep one PacketRecord per packet (for --json, scoring)
+
+  void validate() const;
+};
+
+/// What happened in one packet.
+struct PacketRecord {
+  TimeUs t_end = 0;               ///< end of the packet (µs)
+  std::uint32_t events_in = 0;    ///< events of the packet
+  std::uint32_t events_filtered = 0;  ///< after the spatial filter (0 while acquiring)
+  std::uint32_t events_region = 0;    ///< sent to the decoder
+  float process_us = 0.0F;        ///< wall time of filter + tracker + region selection (µs)
+  bool tracking = false;          ///< a track existed after this packet
+  BlobEstimate estimate{};        ///< the track after this packet (valid == false while acquiring)
+};
+
+struct PipelineStats {
+  std::uint64_t packets = 0;
+  std::uint64_t events_in = 0;
+  std::uint64_t events_filtered = 0;
+  std::uint64_t events_region = 0;
+  std::uint64_t acquisitions = 0;   ///< tracks started
+  std::uint64_t losses = 0;         ///< tracks reported lost
+  std::uint64_t buffer_dropped = 0; ///< items dropped at the shared buffer (drop_when_full only)
+  std::uint64_t buffer_waits = 0;   ///< times the tracking side waited for room
+};
+
+class Pipeline {
+ public:
+  explicit Pipeline(const PipelineConfig& config);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  /// Feeds time-sorted events (any batch size; cut into packets internally). Throws
+  /// std::out_of_range when a batch starts before the previous one ended.
+  void accept(EventSpan events);
+  /// Processes the last partial packet and drains the decoder (joins the worker). Call once.
+  void finish();
+
+  /// Decoded text so far (complete after finish()).
+  [[nodiscard]] std::string text() const;
+  [[nodiscard]] const std::vector<DecodedChar>& chars() const;
+  [[nodiscard]] const OokDecoder& decoder() const noexcept { return *decoder_; }
+  [[nodiscard]] const Tracker& tracker() const noexcept { return *tracker_; }
+  [[nodiscard]] const GridSpatialFilter& filter() const noexcept { return filter_; }
+  [[nodiscard]] std::span<const PacketRecord> packets() const noexcept { return records_; }
+  [[nodiscard]] PipelineStats stats() const;
+  [[nodiscard]] const PipelineConfig& config() const noexcept { return config_; }
+
+ private:
+  struct Item {  // one entry of the shared buffer
+    TimeUs t;
+    std::int8_t polarity;  // ±1 for an event
+    std::uint8_t kind;     // kEvent, kTick, kEnd
+    std::uint8_t pad[6];
+  };
+  static constexpr std::uint8_t kEvent = 0, kTick = 1, kEnd = 2;
+
+  void process_packet(EventSpan packet, TimeUs t_end);
+  void send(const Item& item);
+  void deliver(const Item& item);  // decoder side
+  void decode_loop();
+
+  PipelineConfig config_;
+  GridSpatialFilter filter_;
+  Acquisition acquisition_;
+  std::unique_ptr<Tracker> tracker_;
+  std::unique_ptr<OokDecoder> decoder_;
+  std::unique_ptr<SpscRing<Item>> ring_;
+  std::thread worker_;
+
+  std::vector<Event> packet_;     // events of the open packet
+  std::vector<Item> staged_;      // region events of the current packet
+  TimeUs packet_start_ = 0;
+  bool started_ = false;
+  bool tracking_ = false;
+  bool finished_ = false;
+  TimeUs last_t_ = 0;
+  std::vector<PacketRecord> records_;
+  PipelineStats stats_;
+};
+
+}  // namespace evlink::estimator

@@ -1,0 +1,212 @@
+#include "evlink/estimator/euclidean_ukf.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace evlink::estimator {
+
+namespace {
+
+double max_eigenvalue_2x2(double a, double b, double d) noexcept {
+  return std::max(0.5 * (a + d) + std::hypot(0.5 * (a - d), b), 0.0);
+}
+
+}  // namespace
+
+EuclideanUkf::EuclideanUkf(const Config& config)
+    : config_(config), core_(config.sigma_points), measurer_(config.measurement) {
+  config_.validate();
+}
+
+void EuclideanUkf::reset(const BlobEstimate& initial) {
+  x_.setZero();
+  x_(kStateX) = initial.x;
+  x_(kStateY) = initial.y;
+  x_(kStateVx) = initial.vx;
+  x_(kStateVy) = initial.vy;
+  x_(kStateAxis1) = initial.semi_major;
+  x_(kStateAxis2) = initial.semi_minor;
+  x_(kStateTheta) = initial.theta;
+  const double pos_std = std::max(config_.initial_position_std_px,
+                                  std::isfinite(initial.position_std) ? initial.position_std : 0.0);
+  BlobTangent sd;
+  // The GA-UKF's relative (log-space) axis uncertainty, linearised at the initial axes.
+  sd << pos_std, pos_std, config_.initial_velocity_std_px_per_s, config_.initial_velocity_std_px_per_s,
+      config_.initial_log_axis_std * std::abs(initial.semi_major),
+      config_.initial_log_axis_std * std::abs(initial.semi_minor), config_.initial_orientation_std_rad,
+      config_.initial_angular_rate_std_rad_per_s;
+  P_ = sd.array().square().matrix().asDiagonal();
+  t_ = initial.t;
+  initialised_ = true;
+  failed_ = !x_.allFinite() || !(P_.diagonal().minCoeff() > 0.0);
+  unsupported_ = 0;
+  minor_history_count_ = 0;
+  nonpositive_sigma_ = 0;
+  stats_ = TrackerStats{};
+}
+
+BlobCovariance EuclideanUkf::process_noise(double dt) const noexcept {
+  const double dt2 = dt * dt;
+  const double dt3 = dt2 * dt;
+  BlobCovariance Q = BlobCovariance::Zero();
+  const double qa = config_.acceleration_noise_psd;
+  for (int axis = 0; axis < 2; ++axis) {
+    const int p = kStateX + axis;
+    const int v = kStateVx + axis;
+    Q(p, p) = qa * dt3 / 3.0;
+    Q(p, v) = Q(v, p) = qa * dt2 / 2.0;
+    Q(v, v) = qa * dt;
+  }
+  Q(kStateAxis1, kStateAxis1) = config_.log_axis_noise_psd * dt * x_(kStateAxis1) * x_(kStateAxis1);
+  Q(kStateAxis2, kStateAxis2) = config_.log_axis_noise_psd * dt * x_(kStateAxis2) * x_(kStateAxis2);
+  const double qw = config_.angular_acceleration_noise_psd;
+  Q(kStateTheta, kStateTheta) = config_.orientation_noise_psd * dt + qw * dt3 / 3.0;
+  Q(kStateTheta, kStateOmega) = Q(kStateOmega, kStateTheta) = qw * dt2 / 2.0;
+  Q(kStateOmega, kStateOmega) = qw * dt;
+  return Q;
+}
+
+double EuclideanUkf::minor_axis_trend() const noexcept {
+  if (minor_history_count_ < 2) return 0.0;
+  const double d = config_.minor_axis_trend_gain * (minor_history_[1] - minor_history_[0]);
+  const double limit = config_.minor_axis_trend_limit * std::abs(minor_history_[1]);
+  return std::clamp(d, -limit, limit);
+}
+
+void EuclideanUkf::accept(EventSpan packet, TimeUs t_end) {
+  if (!initialised_) throw std::logic_error("EuclideanUkf::accept() called before reset()");
+  if (t_end < t_) {
+    throw std::out_of_range("EuclideanUkf::accept(): packet end " + std::to_string(t_end) +
+                            " us precedes the track time " + std::to_string(t_) + " us");
+  }
+  const double dt = static_cast<double>(t_end - t_) * 1e-6;
+  BlobState x = x_;
+  BlobCovariance P = P_;
+  bool ok = !failed_;
+  std::uint64_t nonpositive = 0;
+
+  const double trend = minor_axis_trend();
+  if (ok && (dt > 0.0 || trend != 0.0)) {
+    const auto f = [dt, trend, &nonpositive](const BlobState& s) -> BlobState {
+      if (s(kStateAxis1) <= 0.0 || s(kStateAxis2) <= 0.0) ++nonpositive;
+      BlobState o = s;
+      o(kStateX) += s(kStateVx) * dt;
+      o(kStateY) += s(kStateVy) * dt;
+      o(kStateAxis1) += trend;
+      o(kStateAxis2) += trend;
+      o(kStateTheta) += s(kStateOmega) * dt;  // not wrapped
+      return o;
+    };
+    ok = core_.predict(space_, f, process_noise(dt), x, P);
+  }
+
+  EventGate gate;
+  gate.centre_px = Eigen::Vector2d(x(kStateX), x(kStateY));
+  gate.velocity_px_per_s = Eigen::Vector2d(x(kStateVx), x(kStateVy));
+  {
+    const double l1 = x(kStateAxis1) * x(kStateAxis1);
+    const double l2 = x(kStateAxis2) * x(kStateAxis2);
+    const double c = std::cos(x(kStateTheta));
+    const double s = std::sin(x(kStateTheta));
+    Eigen::Matrix2d g;
+    g(0, 0) = l1 * c * c + l2 * s * s;
+    g(1, 1) = l1 * s * s + l2 * c * c;
+    g(0, 1) = g(1, 0) = (l1 - l2) * c * s;
+    g += P.topLeftCorner<2, 2>();
+    g.diagonal().array() += config_.event_gate_floor_px * config_.event_gate_floor_px;
+    gate.information = g.ldlt().solve(Eigen::Matrix2d::Identity());
+    gate.chi2 = config_.event_gate_chi2;
+    if (!gate.information.allFinite()) gate.information.setZero();
+  }
+  const BlobMeasurement m = measurer_.measure(packet, t_end, &gate);  // throws before any commit
+
+  ++stats_.packets;
+  stats_.events_used += m.events_used;
+  stats_.events_rejected += m.events_rejected;
+  bool updated = false;
+  if (ok && m.valid) {
+    const double tau = config_.centroid_time_correction ? m.mean_age_s : 0.0;
+    const auto h = [tau, &nonpositive](const BlobState& s) -> BlobMeasurementVector {
+      if (s(kStateAxis1) <= 0.0 || s(kStateAxis2) <= 0.0) ++nonpositive;
+      BlobMeasurementVector z;
+      z << s(kStateX) - s(kStateVx) * tau, s(kStateY) - s(kStateVy) * tau, s(kStateAxis1), s(kStateAxis2),
+          s(kStateTheta);
+      return z;
+    };
+    BlobMeasurementCovariance R = BlobMeasurementCovariance::Zero();
+    R.topLeftCorner<2, 2>() = m.centre_covariance_px2;
+    R(kMeasAxis1, kMeasAxis1) = m.log_axis_variance * m.semi_major_px * m.semi_major_px;
+    R(kMeasAxis2, kMeasAxis2) = m.log_axis_variance * m.semi_minor_px * m.semi_minor_px;
+    R(kMeasTheta, kMeasTheta) = m.orientation_variance;
+    BlobUnscentedCore::MeasurementPrediction pred;
+    if (!core_.predict_measurement(space_, mspace_, h, x, P, R, pred)) {
+      ok = false;
+    } else {
+      BlobMeasurementVector z;
+      z << m.centre_px.x(), m.centre_px.y(), m.semi_major_px, m.semi_minor_px, m.theta;
+      const BlobMeasurementVector nu = z - pred.z_hat;  // θ not wrapped: the ablation
+      const Eigen::Vector2d nu_centre = nu.head<2>();
+      const Eigen::Matrix2d s_centre = pred.S.topLeftCorner<2, 2>();
+      const Eigen::Vector2d s_inv_nu = s_centre.ldlt().solve(nu_centre);
+      if (nu_centre.dot(s_inv_nu) <= config_.gate_chi2) {  // the GA-UKF's centre gate
+        BlobUnscentedCore::correct(space_, pred, nu, x, P);
+        updated = true;
+      } else {
+        ++stats_.gated;
+      }
+    }
+  } else if (!m.valid) {
+    ++stats_.sparse;
+  }
+  nonpositive_sigma_ += nonpositive;
+
+  if (ok) ok = x.allFinite() && P.allFinite() && P.diagonal().minCoeff() > 0.0;
+  t_ = t_end;
+  if (!ok) {
+    if (!failed_) ++stats_.numerical_failures;
+    failed_ = true;
+    return;
+  }
+  x_ = x;
+  P_ = P;
+  if (updated) {
+    ++stats_.updates;
+    unsupported_ = 0;
+    minor_history_[0] = minor_history_[1];
+    minor_history_[1] = std::min(x_(kStateAxis1), x_(kStateAxis2));
+    minor_history_count_ = std::min(minor_history_count_ + 1, 2);
+  } else {
+    ++unsupported_;
+    minor_history_count_ = 0;
+  }
+}
+
+BlobEstimate EuclideanUkf::estimate() const noexcept {
+  const bool positive = x_(kStateAxis1) > 0.0 && x_(kStateAxis2) > 0.0;
+  // The naive filter reports its raw θ; only the estimate's representative is wrapped.
+  return blob_estimate_from(x_, P_, t_, kTwoPi, initialised_ && !failed_ && positive);
+}
+
+BlobEstimate EuclideanUkf::predict(TimeUs t) const noexcept {
+  const double dt = static_cast<double>(t - t_) * 1e-6;
+  BlobCovariance F = BlobCovariance::Identity();
+  F(kStateX, kStateVx) = F(kStateY, kStateVy) = F(kStateTheta, kStateOmega) = dt;
+  BlobState xp = x_;
+  xp(kStateX) += x_(kStateVx) * dt;
+  xp(kStateY) += x_(kStateVy) * dt;
+  xp(kStateTheta) += x_(kStateOmega) * dt;
+  const BlobCovariance Pp = F * P_ * F.transpose() + process_noise(std::abs(dt));
+  const bool positive = x_(kStateAxis1) > 0.0 && x_(kStateAxis2) > 0.0;
+  return blob_estimate_from(xp, Pp, t, kTwoPi, initialised_ && !failed_ && positive);
+}
+
+bool EuclideanUkf::lost() const noexcept {
+  if (!initialised_ || failed_) return true;
+  if (unsupported_ >= config_.max_unsupported_packets) return true;
+  const double var = max_eigenvalue_2x2(P_(kStateX, kStateX), P_(kStateX, kStateY), P_(kStateY, kStateY));
+  return var > config_.max_position_std_px * config_.max_position_std_px;
+}
+
+}  // namespace evlink::estimator

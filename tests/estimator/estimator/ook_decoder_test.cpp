@@ -1,0 +1,675 @@
+// OokDecoder: configuration checks, the Schmitt trigger, seeded synthetic blinking streams at
+// 1, 5 and 10 kHz (exact text, bit-rate estimation, glitches, gaps, message boundaries, both frame
+// formats, streaming invariance) and the two real recordings of Wang et al. (IROS 2022).
+#include "evlink/estimator/ook_decoder.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "evlink/core/error.hpp"
+#include "testing/shared_data.hpp"
+
+namespace evlink::estimator {
+namespace {
+
+// ------------------------------------------------------------------------------------------
+// Synthetic blinking LED, pooled over its region: at every transition of the line a burst of
+// Poisson(events_per_edge) events of the transition's polarity (ON for rising), delayed by a
+// jittered latency and spread exponentially; uniform background events of random polarity;
+// Gaussian jitter of the transmitter's edges; optional clock error and short glitch bursts.
+
+struct BlinkSpec {
+  std::uint64_t seed = 1;
+  double bit_rate_hz = 1000.0;
+  double events_per_edge = 40.0;     ///< mean burst size (geometric mean of ON and OFF)
+  double on_off_ratio = 1.15;        ///< ON burst / OFF burst size
+  double burst_tau_bits = 0.08;      ///< exponential spread of a burst (bits)
+  double latency_bits = 0.05;        ///< mean delay of a burst after its edge (bits)
+  double latency_jitter_bits = 0.02; ///< (bits, standard deviation)
+  double edge_jitter_bits = 0.01;    ///< transmitter edge jitter (bits, standard deviation)
+  double noise_rate_hz = 2000.0;     ///< background events per second
+  double clock_ppm = 0.0;            ///< transmitter clock error
+  double glitch_rate_hz = 0.0;       ///< short same-polarity bursts per second
+  int glitch_events = 3;             ///< events per glitch burst
+};
+
+std::vector<PolarityEvent> blink_events(const std::vector<std::uint8_t>& bits, const BlinkSpec& s,
+                                        TimeUs t0 = 1000) {
+  std::mt19937_64 rng(s.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::bernoulli_distribution coin(0.5);
+  const double T = 1e6 / s.bit_rate_hz * (1.0 + s.clock_ppm * 1e-6);
+  std::vector<PolarityEvent> out;
+  auto emit = [&](double t, int p) {
+    out.push_back(PolarityEvent{static_cast<TimeUs>(std::floor(t)), static_cast<std::int8_t>(p)});
+  };
+  std::exponential_distribution<double> spread(1.0 / (s.burst_tau_bits * T));
+  int prev = 1;
+  for (std::size_t k = 0; k < bits.size(); ++k) {
+    const int b = bits[k] != 0 ? 1 : 0;
+    if (b == prev) continue;
+    prev = b;
+    const double edge = static_cast<double>(t0) + static_cast<double>(k) * T + s.edge_jitter_bits * T * gauss(rng);
+    const double size = s.events_per_edge * (b != 0 ? std::sqrt(s.on_off_ratio) : 1.0 / std::sqrt(s.on_off_ratio));
+    const int n = std::poisson_distribution<int>(size)(rng);
+    const double latency = std::max(0.0, s.latency_bits + s.latency_jitter_bits * gauss(rng)) * T;
+    for (int i = 0; i < n; ++i) emit(edge + latency + spread(rng), b != 0 ? 1 : -1);
+  }
+  const double t_end = static_cast<double>(t0) + static_cast<double>(bits.size()) * T;
+  if (s.noise_rate_hz > 0.0) {
+    std::exponential_distribution<double> gap(s.noise_rate_hz * 1e-6);
+    for (double t = static_cast<double>(t0) + gap(rng); t < t_end; t += gap(rng)) emit(t, coin(rng) ? 1 : -1);
+  }
+  if (s.glitch_rate_hz > 0.0) {
+    std::exponential_distribution<double> gap(s.glitch_rate_hz * 1e-6);
+    for (double t = static_cast<double>(t0) + gap(rng); t < t_end; t += gap(rng)) {
+      const int p = coin(rng) ? 1 : -1;
+      for (int i = 0; i < s.glitch_events; ++i) emit(t + 0.01 * T * i, p);
+    }
+  }
+  std::stable_sort(out.begin(), out.end(), [](const PolarityEvent& a, const PolarityEvent& b) { return a.t < b.t; });
+  return out;
+}
+
+/// `repeats` copies of `text`, each an idle-framed message.
+std::vector<std::uint8_t> message_bits(std::string_view text, int repeats,
+                                       FrameFormat f = FrameFormat::kUart7E2MsbFirst) {
+  std::vector<std::uint8_t> bits;
+  for (int i = 0; i < repeats; ++i) {
+    const auto m = encode_message(text, f, 20, 40);
+    bits.insert(bits.end(), m.begin(), m.end());
+  }
+  return bits;
+}
+
+std::string repeat(std::string_view s, int n) {
+  std::string out;
+  for (int i = 0; i < n; ++i) out += s;
+  return out;
+}
+
+constexpr std::string_view kText =
+    "Hello, evlink! The quick brown fox jumps over the lazy dog 0123456789.\n"
+    "Line two: ~!@#$%^&*()_+{}|:\"<>?[];',./`";
+
+OokDecoder::Config config_at(double bit_rate_hz) {
+  OokDecoder::Config c;
+  c.bit_rate_hz = bit_rate_hz;
+  return c;
+}
+
+std::string decode_all(const OokDecoder::Config& cfg, const std::vector<PolarityEvent>& events) {
+  OokDecoder d(cfg);
+  d.accept(events);
+  d.finish();
+  return d.text();
+}
+
+// ------------------------------------------------------------------------------------------
+// Text accuracy: Levenshtein alignment of decoded against sent.
+
+struct Accuracy {
+  std::size_t distance = 0;  ///< edit distance (characters)
+  double chars = 0.0;        ///< 1 - CER = 1 - distance / sent length
+  double bits = 0.0;         ///< payload bits equal in aligned characters; indels count 7 bits wrong
+};
+
+Accuracy accuracy(std::string_view got, std::string_view want) {
+  const std::size_t n = got.size();
+  const std::size_t m = want.size();
+  std::vector<std::size_t> d((n + 1) * (m + 1));
+  auto at = [&](std::size_t i, std::size_t j) -> std::size_t& { return d[i * (m + 1) + j]; };
+  for (std::size_t i = 0; i <= n; ++i) at(i, 0) = i;
+  for (std::size_t j = 0; j <= m; ++j) at(0, j) = j;
+  for (std::size_t i = 1; i <= n; ++i) {
+    for (std::size_t j = 1; j <= m; ++j) {
+      at(i, j) = std::min({at(i - 1, j) + 1, at(i, j - 1) + 1, at(i - 1, j - 1) + (got[i - 1] != want[j - 1] ? 1U : 0U)});
+    }
+  }
+  Accuracy a;
+  a.distance = at(n, m);
+  a.chars = m == 0 ? 1.0 : 1.0 - static_cast<double>(a.distance) / static_cast<double>(m);
+  std::size_t bad_bits = 0;
+  std::size_t i = n;
+  std::size_t j = m;
+  while (i > 0 || j > 0) {
+    if (i > 0 && j > 0 && at(i, j) == at(i - 1, j - 1) + (got[i - 1] != want[j - 1] ? 1U : 0U)) {
+      const unsigned x = static_cast<unsigned char>(got[i - 1]) ^ static_cast<unsigned char>(want[j - 1]);
+      for (int b = 0; b < 7; ++b) bad_bits += (x >> b) & 1U;
+      --i;
+      --j;
+    } else if (i > 0 && at(i, j) == at(i - 1, j) + 1) {
+      bad_bits += 7;
+      --i;
+    } else {
+      bad_bits += 7;
+      --j;
+    }
+  }
+  a.bits = m == 0 ? 1.0 : 1.0 - static_cast<double>(bad_bits) / (7.0 * static_cast<double>(m));
+  return a;
+}
+
+/// The decoded characters split at message starts.
+std::vector<std::string> messages_of(const std::vector<DecodedChar>& chars) {
+  std::vector<std::string> out;
+  for (const auto& c : chars) {
+    if (c.first_in_message || out.empty()) out.emplace_back();
+    out.back().push_back(c.value);
+  }
+  return out;
+}
+
+// ------------------------------------------------------------------------------------------
+// Configuration
+
+TEST(OokDecoderConfig, DefaultsAreValid) {
+  EXPECT_NO_THROW(OokDecoder{});
+  const OokDecoder d;
+  EXPECT_EQ(d.bit_rate_hz(), 0.0);  // estimated from the data
+  EXPECT_EQ(d.config().framing, FrameFormat::kUart7E2MsbFirst);
+  EXPECT_DOUBLE_EQ(d.config().contrast, 0.1);
+  EXPECT_DOUBLE_EQ(d.config().corner_fraction, 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(d.config().idle_bits_for_start, 12.0);
+  EXPECT_DOUBLE_EQ(d.config().idle_bits_for_end, 30.0);
+  EXPECT_DOUBLE_EQ(OokDecoder(config_at(504.0)).bit_rate_hz(), 504.0);
+}
+
+TEST(OokDecoderConfig, InvalidValuesNameTheField) {
+  using Config = OokDecoder::Config;
+  struct Case {
+    const char* field;
+    void (*apply)(Config&);
+  };
+  const Case cases[] = {
+      {"bit_rate_hz", [](Config& c) { c.bit_rate_hz = -1.0; }},
+      {"bit_rate_hz", [](Config& c) { c.bit_rate_hz = 2e6; }},
+      {"bit_rate_hz", [](Config& c) { c.bit_rate_hz = std::nan(""); }},
+      {"contrast", [](Config& c) { c.contrast = 0.0; }},
+      {"corner_fraction", [](Config& c) { c.corner_fraction = -0.5; }},
+      {"kappa", [](Config& c) { c.kappa = 1.0; }},
+      {"peak_ema_beta", [](Config& c) { c.peak_ema_beta = 0.0; }},
+      {"min_threshold", [](Config& c) { c.min_threshold = -1.0; }},
+      {"initial_threshold", [](Config& c) { c.initial_threshold = 0.0; }},
+      {"theta_on", [](Config& c) { c.theta_on = -1.0; }},
+      {"theta_off", [](Config& c) { c.theta_off = 0.5; }},
+      {"idle_bits_for_start", [](Config& c) { c.idle_bits_for_start = 10.0; }},
+      {"idle_bits_for_end", [](Config& c) { c.idle_bits_for_end = 11.0; }},
+      {"latency_beta", [](Config& c) { c.latency_beta = 1.5; }},
+      {"phase_gain", [](Config& c) { c.phase_gain = 0.0; }},
+      {"period_gain", [](Config& c) { c.period_gain = -0.1; }},
+      {"anomaly_weight", [](Config& c) { c.anomaly_weight = -1.0; }},
+      {"context_beta", [](Config& c) { c.context_beta = 0.0; }},
+      {"phase_search_bits", [](Config& c) { c.phase_search_bits = 0.5; }},
+      {"resync_bits", [](Config& c) { c.resync_bits = 3.0; }},
+      {"estimation_edges", [](Config& c) { c.estimation_edges = 4; }},
+      {"estimation_buffer", [](Config& c) { c.estimation_buffer = 10; }},
+      {"min_bit_rate_hz", [](Config& c) { c.min_bit_rate_hz = 0.0; }},
+      {"max_bit_rate_hz", [](Config& c) { c.max_bit_rate_hz = 30.0; }},
+      {"trace_every", [](Config& c) { c.trace_every = 0; }},
+      {"edge_capacity", [](Config& c) { c.edge_capacity = 8; }},
+      {"framing", [](Config& c) { c.framing = static_cast<FrameFormat>(7); }},
+  };
+  for (const auto& k : cases) {
+    Config c;
+    k.apply(c);
+    try {
+      OokDecoder d(c);
+      ADD_FAILURE() << k.field << ": accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.field(), k.field);
+      EXPECT_EQ(std::string(e.what()).rfind(std::string(k.field) + ": ", 0), 0U) << e.what();
+    }
+  }
+}
+
+TEST(OokDecoderConfig, IdleStartMustExceedTheLongestRunOfTheFormat) {
+  OokDecoder::Config c;
+  c.framing = FrameFormat::kUart8N1LsbFirst;
+  c.idle_bits_for_start = 9.5;  // 8N1: at most 9 high bits inside a character
+  EXPECT_NO_THROW(OokDecoder{c});
+  c.framing = FrameFormat::kUart7E2MsbFirst;  // 7E2: up to 10
+  EXPECT_THROW(OokDecoder{c}, ConfigError);
+}
+
+// ------------------------------------------------------------------------------------------
+// Leaky integrator and Schmitt trigger (fixed thresholds, hand-made events)
+
+OokDecoder::Config fixed_thresholds() {
+  OokDecoder::Config c = config_at(1000.0);
+  c.adaptive_thresholds = false;
+  c.theta_on = 1.0;
+  c.theta_off = -1.0;
+  return c;
+}
+
+void burst(OokDecoder& d, TimeUs t, int n, int polarity) {
+  for (int i = 0; i < n; ++i) d.on_event(t + i, polarity);
+}
+
+TEST(OokDecoderSchmitt, LevelFollowsEquationOne) {
+  OokDecoder d(fixed_thresholds());
+  d.on_event(0, 1);
+  EXPECT_DOUBLE_EQ(d.level(), 0.1);  // L_1 = c sigma_1
+  d.on_event(100, -1);
+  const double alpha = 2.0 * 3.14159265358979323846 * 1000.0 / 3.0 * 1e-6;  // rad/µs
+  EXPECT_NEAR(d.level(), 0.1 * std::exp(-alpha * 100.0) - 0.1, 1e-12);
+  d.on_event(100, -1);  // same timestamp: no decay
+  EXPECT_NEAR(d.level(), 0.1 * std::exp(-alpha * 100.0) - 0.2, 1e-12);
+}
+
+TEST(OokDecoderSchmitt, HysteresisIgnoresGlitches) {
+  OokDecoder d(fixed_thresholds());
+  burst(d, 1000, 30, 1);  // LED switches on: L ~ +3
+  EXPECT_EQ(d.state(), 1);
+  EXPECT_EQ(d.stats().edges, 1U);
+  // Short opposite-polarity glitches never reach theta_off while the state holds.
+  for (TimeUs t = 3000; t < 20000; t += 700) burst(d, t, 6, -1);
+  EXPECT_EQ(d.state(), 1);
+  EXPECT_EQ(d.stats().edges, 1U);
+  // Same-polarity glitches re-inforce nothing either.
+  for (TimeUs t = 20300; t < 30000; t += 900) burst(d, t, 5, 1);
+  EXPECT_EQ(d.stats().edges, 1U);
+  // A real falling transition does.
+  burst(d, 40000, 30, -1);
+  EXPECT_EQ(d.state(), -1);
+  EXPECT_EQ(d.stats().edges, 2U);
+  // Between the thresholds the state holds in both directions.
+  burst(d, 45000, 8, 1);
+  EXPECT_EQ(d.state(), -1);
+}
+
+// Property: glitches of fewer than |theta| / c events never flip the state as long as they are
+// apart enough for L to decay between them (1.5 ms = 3.1 time constants at 1 kbit/s: the
+// geometric sum of the residuals stays below |theta|).
+TEST(OokDecoderSchmitt, GlitchPropertyRandomised) {
+  std::mt19937_64 rng(99);
+  std::uniform_int_distribution<int> small(1, 8);  // 0.8 / (1 - e^-3.1) < |theta| = 1
+  std::uniform_int_distribution<int> gap(1500, 4000);
+  for (int trial = 0; trial < 1000; ++trial) {
+    OokDecoder d(fixed_thresholds());
+    burst(d, 0, 25, trial % 2 == 0 ? 1 : -1);
+    const int state = d.state();
+    TimeUs t = 2000;
+    for (int g = 0; g < 6; ++g) {
+      t += gap(rng);
+      burst(d, t, small(rng), -state);
+      t += 10;
+    }
+    ASSERT_EQ(d.state(), state) << "trial " << trial;
+    ASSERT_EQ(d.stats().edges, 1U) << "trial " << trial;
+  }
+}
+
+TEST(OokDecoderSchmitt, AdaptiveThresholdsFollowThePeaks) {
+  // kappa * EMA of run extrema: stronger bursts raise the thresholds.
+  BlinkSpec weak;
+  weak.events_per_edge = 30;
+  BlinkSpec strong = weak;
+  strong.events_per_edge = 120;
+  const auto bits = message_bits("thresholds", 1);
+  OokDecoder a(config_at(1000.0));
+  a.accept(blink_events(bits, weak));
+  OokDecoder b(config_at(1000.0));
+  b.accept(blink_events(bits, strong));
+  EXPECT_GT(b.stats().theta_on, 2.5 * a.stats().theta_on);
+  EXPECT_LT(b.stats().theta_off, 2.5 * a.stats().theta_off);
+  EXPECT_GT(a.stats().theta_on, 0.0);
+  EXPECT_LT(a.stats().theta_off, 0.0);
+}
+
+// ------------------------------------------------------------------------------------------
+// Synthetic streams at 1, 5 and 10 kHz
+
+class OokDecoderSynthetic : public ::testing::TestWithParam<double> {};
+
+TEST_P(OokDecoderSynthetic, DecodesTextExactly) {
+  const double f = GetParam();
+  const auto bits = message_bits(kText, 3);
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    BlinkSpec s;
+    s.seed = seed;
+    s.bit_rate_hz = f;
+    OokDecoder d(config_at(f));
+    d.accept(blink_events(bits, s));
+    d.finish();
+    ASSERT_EQ(d.text(), repeat(kText, 3)) << "f=" << f << " seed=" << seed;
+    const auto st = d.stats();
+    EXPECT_EQ(st.messages, 3U);
+    EXPECT_EQ(st.chars, 3 * kText.size());
+    EXPECT_EQ(st.bits, 11 * st.chars);
+    EXPECT_EQ(st.stop_errors, 0U);
+    EXPECT_EQ(st.start_errors, 0U);
+    for (const auto& c : d.chars()) ASSERT_TRUE(c.ok());
+    // The first character of every message is flagged, and time-stamped at its start bit.
+    const auto msgs = messages_of(d.chars());
+    ASSERT_EQ(msgs.size(), 3U);
+    const double T = 1e6 / f;
+    const TimeUs first_start = 1000 + static_cast<TimeUs>(20 * T);
+    EXPECT_NEAR(static_cast<double>(d.chars().front().t_start), static_cast<double>(first_start), 0.25 * T);
+  }
+}
+
+TEST_P(OokDecoderSynthetic, EstimatesTheBitRateWithinOnePercent) {
+  const double f = GetParam();
+  const auto bits = message_bits(kText, 2);
+  for (std::uint64_t seed = 11; seed <= 15; ++seed) {
+    BlinkSpec s;
+    s.seed = seed;
+    s.bit_rate_hz = f;
+    s.clock_ppm = (seed % 2 == 0 ? 1 : -1) * 2000.0;  // transmitter 0.2 % off nominal
+    OokDecoder d;  // bit_rate_hz = 0: estimate
+    d.accept(blink_events(bits, s));
+    d.finish();
+    const double truth = f / (1.0 + s.clock_ppm * 1e-6);
+    EXPECT_TRUE(d.stats().bit_rate_estimated);
+    EXPECT_NEAR(d.bit_rate_hz() / truth, 1.0, 0.01) << "f=" << f << " seed=" << seed;
+    EXPECT_EQ(d.text(), repeat(kText, 2)) << "f=" << f << " seed=" << seed;
+  }
+}
+
+TEST_P(OokDecoderSynthetic, SurvivesGlitchBurstsAndNoise) {
+  const double f = GetParam();
+  const auto bits = message_bits(kText, 2);
+  for (std::uint64_t seed = 21; seed <= 23; ++seed) {
+    BlinkSpec s;
+    s.seed = seed;
+    s.bit_rate_hz = f;
+    s.glitch_rate_hz = f / 20.0;  // a 3-event glitch every 20 bits on average
+    s.noise_rate_hz = 0.5 * f;
+    s.edge_jitter_bits = 0.03;
+    EXPECT_EQ(decode_all(config_at(f), blink_events(bits, s)), repeat(kText, 2)) << "f=" << f << " seed=" << seed;
+  }
+}
+
+TEST_P(OokDecoderSynthetic, IdleGapsBetweenCharactersKeepTheMessage) {
+  // UART allows any idle time after the stop bits; as long as the high run before the next
+  // start bit stays within idle_bits_for_start it is still the same message.
+  const double f = GetParam();
+  std::mt19937_64 rng(5);
+  std::uniform_int_distribution<int> gap(0, 9);
+  std::vector<std::uint8_t> bits(20, 1);
+  for (const char ch : kText) {
+    int n = 0;
+    const auto frame = encode_char(static_cast<std::uint8_t>(ch), FrameFormat::kUart7E2MsbFirst, &n);
+    bits.insert(bits.end(), frame.begin(), frame.begin() + n);
+    int run = 0;
+    while (run < n && frame[static_cast<std::size_t>(n - 1 - run)] != 0) ++run;
+    bits.insert(bits.end(), static_cast<std::size_t>(std::min(gap(rng), 11 - run)), 1);
+  }
+  bits.insert(bits.end(), 40, 1);
+  BlinkSpec s;
+  s.bit_rate_hz = f;
+  OokDecoder d(config_at(f));
+  d.accept(blink_events(bits, s));
+  d.finish();
+  EXPECT_EQ(d.text(), kText);
+  EXPECT_EQ(d.stats().messages, 1U);
+}
+
+TEST_P(OokDecoderSynthetic, UartEightNOneFraming) {
+  const double f = GetParam();
+  std::string text(kText);
+  text += "\x80\xA9\xFF\x01";  // 8N1 carries full bytes
+  const auto bits = message_bits(text, 2, FrameFormat::kUart8N1LsbFirst);
+  BlinkSpec s;
+  s.bit_rate_hz = f;
+  s.seed = 3;
+  OokDecoder::Config c = config_at(f);
+  c.framing = FrameFormat::kUart8N1LsbFirst;
+  OokDecoder d(c);
+  d.accept(blink_events(bits, s));
+  d.finish();
+  EXPECT_EQ(d.text(), repeat(text, 2));
+  for (const auto& ch : d.chars()) {
+    EXPECT_EQ(ch.bit_count, 10);
+    EXPECT_TRUE(ch.parity_ok);  // no parity bit: always true
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(OokBitRates, OokDecoderSynthetic, ::testing::Values(1000.0, 5000.0, 10000.0),
+                         [](const ::testing::TestParamInfo<double>& i) {
+                           return std::to_string(static_cast<int>(i.param)) + "Hz";
+                         });
+
+// ------------------------------------------------------------------------------------------
+// Streaming behaviour
+
+TEST(OokDecoderStreaming, ChunkingAndFlushDoNotChangeTheResult) {
+  BlinkSpec s;
+  s.bit_rate_hz = 5000;
+  const auto events = blink_events(message_bits(kText, 2), s);
+  OokDecoder whole(config_at(5000));
+  whole.accept(events);
+  whole.finish();
+  std::mt19937_64 rng(17);
+  for (int trial = 0; trial < 20; ++trial) {
+    OokDecoder::Config c = config_at(trial % 2 == 0 ? 5000.0 : 0.0);  // also while estimating
+    OokDecoder d(c);
+    std::uniform_int_distribution<std::size_t> len(1, 5000);
+    for (std::size_t i = 0; i < events.size();) {
+      const std::size_t n = std::min(len(rng), events.size() - i);
+      if (n % 3 == 0) {
+        for (std::size_t k = 0; k < n; ++k) d.on_event(events[i + k].t, events[i + k].polarity);
+      } else {
+        d.accept(std::span<const PolarityEvent>(events).subspan(i, n));
+      }
+      i += n;
+      d.flush(events[i - 1].t);
+    }
+    d.finish();
+    ASSERT_EQ(d.chars().size(), whole.chars().size()) << "trial " << trial;
+    if (trial % 2 == 0) {
+      for (std::size_t k = 0; k < d.chars().size(); ++k) {
+        ASSERT_EQ(d.chars()[k].value, whole.chars()[k].value);
+        ASSERT_EQ(d.chars()[k].t_start, whole.chars()[k].t_start);
+        ASSERT_EQ(d.chars()[k].bits, whole.chars()[k].bits);
+      }
+    } else {
+      ASSERT_EQ(d.text(), whole.text()) << "trial " << trial;
+    }
+  }
+}
+
+TEST(OokDecoderStreaming, EventSpanOverloadMatchesPolarityEvents) {
+  BlinkSpec s;
+  s.bit_rate_hz = 1000;
+  const auto events = blink_events(message_bits("span", 1), s);
+  std::vector<Event> cd;
+  cd.reserve(events.size());
+  for (const auto& e : events) cd.push_back(make_event(e.t, 10, 20, e.polarity > 0 ? 1 : 0));
+  OokDecoder a(config_at(1000));
+  a.accept(events);
+  a.finish();
+  OokDecoder b(config_at(1000));
+  b.accept(EventSpan(cd));
+  b.finish();
+  EXPECT_EQ(a.text(), "span");
+  EXPECT_EQ(b.text(), a.text());
+  EXPECT_EQ(b.stats().events, a.stats().events);
+  EXPECT_EQ(b.stats().edges, a.stats().edges);
+}
+
+TEST(OokDecoderStreaming, CharactersArriveWithBoundedLatency) {
+  // Each character is out once the stream has passed its frame end by 3 bits (the decision
+  // waits for the next start bit), without finish().
+  BlinkSpec s;
+  s.bit_rate_hz = 1000;
+  const double T = 1000.0;
+  const auto events = blink_events(message_bits(kText, 1), s);
+  OokDecoder d(config_at(1000));
+  for (const auto& e : events) {
+    d.on_event(e.t, e.polarity);
+    // Frames of the message start at 1000 µs + (20 + 11 i) T.
+    const double due = (static_cast<double>(e.t) - 1000.0 - 3.0 * T) / T - 20.0;  // bits past frame ends
+    const auto complete = static_cast<std::size_t>(std::clamp(std::floor(due / 11.0), 0.0, 1e9));
+    ASSERT_GE(d.chars().size(), std::min(complete, kText.size())) << "t=" << e.t;
+  }
+  d.flush(events.back().t + 100000);
+  EXPECT_EQ(d.text(), kText);
+}
+
+TEST(OokDecoderStreaming, DrainTraceAndEmptyStreams) {
+  OokDecoder::Config c = config_at(1000);
+  c.trace_capacity = 64;
+  c.trace_every = 2;
+  OokDecoder d(c);
+  d.finish();  // no events: nothing happens
+  d.flush(1000000);
+  EXPECT_TRUE(d.chars().empty());
+  std::size_t calls = 0;
+  d.set_trace_callback([&](const SignalSample&) { ++calls; });
+  BlinkSpec s;
+  const auto events = blink_events(message_bits("trace", 1), s);
+  d.accept(events);
+  d.finish();
+  EXPECT_EQ(calls, (events.size() + 1) / 2);
+  const auto tr = d.trace();
+  ASSERT_EQ(tr.size(), 64U);
+  for (std::size_t i = 1; i < tr.size(); ++i) EXPECT_LE(tr[i - 1].t, tr[i].t);
+  for (const auto& x : tr) {
+    EXPECT_TRUE(x.state == 1 || x.state == -1);
+    EXPECT_GT(x.theta_on, 0.0F);
+    EXPECT_LT(x.theta_off, 0.0F);
+  }
+  const auto drained = d.take_chars();
+  EXPECT_EQ(drained.size(), 5U);
+  EXPECT_TRUE(d.chars().empty());
+  d.reset();
+  EXPECT_EQ(d.stats().events, 0U);
+  EXPECT_TRUE(d.trace().empty());
+}
+
+TEST(OokDecoderStreaming, ShortStreamEstimatesAtFinish) {
+  // Fewer edges than Config::estimation_edges: the rate is estimated (and the buffer replayed)
+  // at finish().
+  BlinkSpec s;
+  s.bit_rate_hz = 2000;
+  OokDecoder d;
+  d.accept(blink_events(message_bits("abc", 1), s));
+  EXPECT_EQ(d.bit_rate_hz(), 0.0);
+  d.finish();
+  EXPECT_NEAR(d.bit_rate_hz(), 2000.0, 20.0);
+  EXPECT_EQ(d.text(), "abc");
+}
+
+TEST(OokDecoderStreaming, MessagesAreSeparatedByIdleLine) {
+  BlinkSpec s;
+  s.bit_rate_hz = 5000;
+  std::vector<std::uint8_t> bits;
+  for (const char* m : {"first", "second", "third"}) {
+    const auto b = encode_message(m, FrameFormat::kUart7E2MsbFirst, 15, 35);
+    bits.insert(bits.end(), b.begin(), b.end());
+  }
+  OokDecoder d(config_at(5000));
+  d.accept(blink_events(bits, s));
+  d.finish();
+  const auto msgs = messages_of(d.chars());
+  ASSERT_EQ(msgs.size(), 3U);
+  EXPECT_EQ(msgs[0], "first");
+  EXPECT_EQ(msgs[1], "second");
+  EXPECT_EQ(msgs[2], "third");
+  EXPECT_EQ(d.stats().messages, 3U);
+}
+
+// ------------------------------------------------------------------------------------------
+// Real recordings (Wang et al., IROS 2022; region-pooled "t_us,p" files)
+
+std::vector<PolarityEvent> load_pooled_csv(const std::filesystem::path& path) {
+  const std::string text = evlink::testing::read_file(path);
+  std::vector<PolarityEvent> out;
+  out.reserve(text.size() / 10);
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    const std::string_view line(text.data() + pos, end - pos);
+    pos = end + 1;
+    if (line.empty() || line[0] == '#' || line[0] == 't') continue;
+    const std::size_t comma = line.find(',');
+    if (comma == std::string_view::npos) continue;
+    TimeUs t = 0;
+    int p = 0;
+    std::from_chars(line.data(), line.data() + comma, t);
+    std::from_chars(line.data() + comma + 1, line.data() + line.size(), p);
+    out.push_back(PolarityEvent{t, static_cast<std::int8_t>(p > 0 ? 1 : -1)});
+  }
+  return out;
+}
+
+std::string load_message() {
+  const auto p = evlink::testing::shared_file("wang2022/message.txt");
+  return p ? evlink::testing::read_file(*p) : std::string();
+}
+
+struct RealResult {
+  Accuracy acc;
+  std::size_t decoded = 0;
+  double bit_rate_hz = 0.0;
+};
+
+// Decodes a recording with the default configuration (only the bit rate set, or estimated) and
+// scores the decoded message that best matches the sent text. Both recordings end with one
+// extra low bit after the last character, which frames as DEL (0x7F); it is not part of the text.
+RealResult decode_recording(const std::vector<PolarityEvent>& events, double bit_rate_hz, const std::string& sent) {
+  OokDecoder d(config_at(bit_rate_hz));
+  d.accept(events);
+  d.finish();
+  RealResult r;
+  r.bit_rate_hz = d.bit_rate_hz();
+  r.acc.chars = -1.0;
+  for (std::string m : messages_of(d.chars())) {
+    while (!m.empty() && m.back() == '\x7F') m.pop_back();
+    const Accuracy a = accuracy(m, sent);
+    if (a.chars > r.acc.chars) {
+      r.acc = a;
+      r.decoded = m.size();
+    }
+  }
+  return r;
+}
+
+TEST(OokDecoderRealData, Wang504Hz100mIsLossless) {
+  EVLINK_REQUIRE_SHARED(path, "wang2022/504hz_100m.csv.gz");
+  const std::string sent = load_message();
+  ASSERT_EQ(sent.size(), 618U);
+  const auto events = load_pooled_csv(path);
+  ASSERT_EQ(events.size(), 1504474U);
+  for (const double rate : {504.0, 0.0}) {
+    const RealResult r = decode_recording(events, rate, sent);
+    std::printf("[ wang2022 504hz_100m ] bit rate %s %.3f Hz: %zu chars decoded, char accuracy %.4f, bit accuracy %.5f\n",
+                rate > 0 ? "given" : "estimated", r.bit_rate_hz, r.decoded, r.acc.chars, r.acc.bits);
+    EXPECT_EQ(r.acc.distance, 0U) << "rate " << rate;
+    EXPECT_EQ(r.decoded, 618U);
+    EXPECT_NEAR(r.bit_rate_hz, 504.0, 5.04);
+  }
+}
+
+TEST(OokDecoderRealData, Wang3125Hz30mAtLeast98Percent) {
+  EVLINK_REQUIRE_SHARED(path, "wang2022/3125hz_30m.csv.gz");
+  const std::string sent = load_message();
+  ASSERT_EQ(sent.size(), 618U);
+  const auto events = load_pooled_csv(path);
+  ASSERT_EQ(events.size(), 1107543U);
+  for (const double rate : {3125.0, 0.0}) {
+    const RealResult r = decode_recording(events, rate, sent);
+    std::printf("[ wang2022 3125hz_30m ] bit rate %s %.3f Hz: %zu chars decoded, char accuracy %.4f, bit accuracy %.5f "
+                "(reference decoder: 0.877 / 0.986)\n",
+                rate > 0 ? "given" : "estimated", r.bit_rate_hz, r.decoded, r.acc.chars, r.acc.bits);
+    EXPECT_GE(r.acc.chars, 0.98) << "rate " << rate;
+    EXPECT_GE(r.acc.bits, 0.995) << "rate " << rate;
+    EXPECT_NEAR(r.bit_rate_hz, 3125.0, 31.25);
+  }
+}
+
+}  // namespace
+}  // namespace evlink::estimator
