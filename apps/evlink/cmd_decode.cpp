@@ -79,10 +79,36 @@ void write_decoder_stats(JsonWriter& j, const estimator::OokDecoder& d) {
       .end_object();
 }
 
-void report(const DecodeOptions& opt, const std::string& text, JsonWriter& j) {
+// The decoded characters split at message starts (a long idle line). A receiver may join in the
+// middle of a transmission, so the message scored against the sent text is the best-matching one.
+// A lone low glitch on an idle line frames as DEL (0x7F, all payload bits high); trailing DELs of
+// a message are not part of it.
+std::vector<std::string> messages_of(const std::vector<estimator::DecodedChar>& chars) {
+  std::vector<std::string> out;
+  for (const estimator::DecodedChar& c : chars) {
+    if (c.first_in_message || out.empty()) out.emplace_back();
+    out.back().push_back(c.value);
+  }
+  for (std::string& m : out) {
+    while (!m.empty() && m.back() == '\x7F') m.pop_back();
+  }
+  return out;
+}
+
+void report(const DecodeOptions& opt, const std::vector<estimator::DecodedChar>& chars, JsonWriter& j) {
   if (!opt.message_file.empty()) {
     const std::string sent = read_text_file(opt.message_file);
-    const estimator::TextScore s = estimator::score_text(sent, text);
+    const std::vector<std::string> messages = messages_of(chars);
+    std::string text;
+    estimator::TextScore s = estimator::score_text(sent, "");
+    for (const std::string& m : messages) {
+      const estimator::TextScore candidate = estimator::score_text(sent, m);
+      if (candidate.character_accuracy > s.character_accuracy || text.empty()) {
+        s = candidate;
+        text = m;
+      }
+    }
+    if (opt.json) j.field("messages", static_cast<std::uint64_t>(messages.size()));
     if (opt.json) {
       j.key("score").begin_object()
           .field("character_accuracy", s.character_accuracy).field("word_accuracy", s.word_accuracy)
@@ -120,7 +146,7 @@ void run_decode(const DecodeOptions& opt) {
       j.field("mode", "pooled").field("events", static_cast<std::uint64_t>(events.size())).field("text", text);
       write_decoder_stats(j, dec);
       if (!opt.json && !opt.quiet) std::cout << text << '\n';
-      report(opt, text, j);
+      report(opt, dec.chars(), j);
       j.end_object();
       if (opt.json) std::cout << j.str() << '\n';
       return;
@@ -182,7 +208,7 @@ void run_decode(const DecodeOptions& opt) {
               << st.events_region << " decoded; " << st.acquisitions << " acquisitions, " << st.losses
               << " losses; time per packet p50 " << percentile(times, 0.5) << " us, p99 " << p99 << " us\n";
   }
-  report(opt, text, j);
+  report(opt, pipeline.chars(), j);
   j.end_object();
   if (opt.json) std::cout << j.str() << '\n';
 }

@@ -1,0 +1,84 @@
+// Background noise of the whole array as independent per-pixel Poisson processes.
+//
+// Rates of pixel k (Hz), frozen at construction from the seed:
+//   leak   r_L,k = R_L · 10^(c_L · n_k)                        ON only
+//          v2e subtract_leak_current: R_leak · 10^(noise_rate_cov_decades · N(0,1)) per pixel.
+//   shot   r_S,k(I) = [R_bright + (R_dark − R_bright) · I_knee / (I + I_knee)] · 10^(c_S · n'_k)
+//          ON with probability shot_on_fraction. Falls with irradiance, as v2e
+//          generate_shot_noise (rate ×0.25 from dark to white) and as IEBCS's rates measured on a
+//          real sensor (5–8 Hz per pixel at 0.1 lux, ≈0.1 Hz at 161 lux; data/noise_*.npy).
+//   hot    r_H,k = R_hot for a seeded fraction of pixels, else 0; random polarity.
+// The superposition over the array is a Poisson process of rate R = Σ_k r_k(B_k): the sparse
+// emulator draws its next arrival with rate R, the kind with probability R_kind / R, and the pixel
+// it hits by Walker/Vose alias sampling of that kind's per-pixel rates (O(1) per noise event,
+// whatever the array size). On pixels lit by a transmitter (I > B) shot noise is thinned by
+// r_S(I)/r_S(B) ≤ 1. Every noise event then goes through the pixel (refractory, reset).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "evlink/core/event.hpp"
+#include "evlink/sim/emulator/config.hpp"
+#include "evlink/sim/emulator/pixel_model.hpp"
+#include "evlink/sim/emulator/random.hpp"
+
+namespace evlink::sim::emulator {
+
+/// Array-mean shot-noise rate at irradiance `lux` (Hz), before the per-pixel spread.
+[[nodiscard]] double shot_rate_hz(const PixelConfig& config, double lux) noexcept;
+
+/// Per-pixel noise rates and the alias table of the whole array.
+class NoiseField {
+ public:
+  /// One draw: the pixel hit and what kind of noise it is.
+  struct Draw {
+    std::uint32_t index = 0;
+    EventKind kind = EventKind::kLeak;
+    bool on = true;
+    double fraction = 0.0;  ///< alias-method fraction within the column (internal)
+  };
+
+  /// background: static irradiance of every pixel (lux), row-major, width × height.
+  NoiseField(const PixelConfig& config, Geometry geometry, std::span<const float> background);
+
+  [[nodiscard]] double leak_rate_hz(std::uint32_t index) const noexcept;
+  [[nodiscard]] double shot_rate_hz(std::uint32_t index, double lux) const noexcept;
+  [[nodiscard]] double hot_rate_hz(std::uint32_t index) const noexcept;
+  [[nodiscard]] bool is_hot(std::uint32_t index) const noexcept { return hot_rate_hz(index) > 0.0; }
+  /// Total rate of pixel k at its background (Hz).
+  [[nodiscard]] double rate_hz(std::uint32_t index) const noexcept;
+  /// Σ_k r_k(B_k) over the array (events/s).
+  [[nodiscard]] double total_rate_hz() const noexcept { return total_hz_; }
+
+  /// Draws the pixel and kind of the next noise event of the superposed process.
+  [[nodiscard]] Draw sample(SplitMix64& rng) const noexcept {
+    Draw d = draw(rng);
+    resolve(d);
+    return d;
+  }
+  /// The same in two halves, so that a caller drawing many events can overlap the memory
+  /// accesses of the alias look-ups: draw() takes the random numbers (d.index holds the table
+  /// column), prefetch() starts loading the table cell, resolve() finishes d.index.
+  [[nodiscard]] Draw draw(SplitMix64& rng) const noexcept;
+  void prefetch(const Draw& d) const noexcept;
+  void resolve(Draw& d) const noexcept;
+
+ private:
+  struct AliasCell {
+    float prob;
+    std::uint32_t alias;
+  };
+  /// Alias table over `rates` (consumed); returns their sum.
+  static double build_alias(std::vector<double>& rates, std::vector<AliasCell>& table);
+
+  PixelConfig config_;
+  Geometry geometry_;
+  std::span<const float> background_;
+  double total_hz_ = 0.0;
+  double kind_hz_[3] = {0.0, 0.0, 0.0};  // leak, shot, hot
+  std::vector<AliasCell> tables_[3];
+};
+
+}  // namespace evlink::sim::emulator

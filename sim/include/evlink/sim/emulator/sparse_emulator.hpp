@@ -1,0 +1,154 @@
+// Exact, sparse event emulator: work in proportion to the pixels where the light changes.
+//
+// Time is cut into output windows (window_us). In each window:
+//  1. Grid. The window is split at the source's breakpoints (modulation edges) and, between them,
+//     into steps on which no transmitter moves more than max_motion_px. Transmitters are sampled at
+//     the grid points (one-sided values at breakpoints); each pixel's irradiance is linear in time
+//     between two samples. Optionally (max_ramp_relaxation > 0) a ramp shorter than
+//     max_ramp_relaxation / k_max becomes a step at its middle (k_max = 2π cutoff_max_hz).
+//  2. Driven pixels. For each step and each transmitter that is on at either end, the pixels of
+//     its swept bounding box whose irradiance differs from the background are integrated exactly
+//     over the step (PixelModel::step: closed form + bracketed Newton for each threshold
+//     crossing). A pixel that was free before is first brought to the step start in closed form.
+//  3. Noise. The array-wide Poisson noise of rate R = Σ r_k is drawn by next-arrival time, the pixel
+//     by alias sampling (NoiseField); an event on a driven pixel is applied inside its integration,
+//     one on a free pixel after bringing the pixel to that instant.
+//  4. Free pixels. A pixel not driven has a constant input u_bg, so its future is closed form: the
+//     time of its next action (end of blind period, or threshold crossing while V relaxes) goes into
+//     a timing wheel of one bucket per window (a heap beyond its horizon); settled pixels have no
+//     entry and cost nothing. Each window runs its due pixels, in index order, to the window end.
+//  5. Output. Events (stamped t_cross + latency, floor to µs) are counting-sorted per window,
+//     thinned by the optional ERC and passed to the sink. Events stamped past the window wait for
+//     the next one.
+// Memory: per-pixel state (88 B/px, 81 MB at 1280×720), the alias table, one window of events
+// and the wheel of unsettled pixels; nothing grows with the run length.
+// Determinism: per-pixel parameters and latency draws are hashed from (seed, pixel, ordinal); the
+// noise arrivals use a seeded sequential generator; processing order is fixed. Same seed → same
+// events, whatever the window length the caller's generate() calls add up to.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "evlink/core/event.hpp"
+#include "evlink/sim/emulator/config.hpp"
+#include "evlink/sim/emulator/irradiance_source.hpp"
+#include "evlink/sim/emulator/noise_field.hpp"
+#include "evlink/sim/emulator/output_stage.hpp"
+#include "evlink/sim/emulator/pixel_model.hpp"
+#include "evlink/sim/emulator/random.hpp"
+
+namespace evlink::sim::emulator {
+
+/// Horizon of the sparse emulator's timing wheel (windows).
+struct SparseEmulatorWheel {
+  static constexpr std::int64_t kSize = 1024;
+};
+
+class SparseEmulator {
+ public:
+  /// The source must outlive the emulator. Throws ConfigError on an invalid config.
+  SparseEmulator(const EmulatorConfig& config, const IrradianceSource& source);
+
+  /// Simulates up to t_end_us (a multiple of window_us, ≥ now()), one sink call per window.
+  void generate(TimeUs t_end_us, const EventSink& sink);
+
+  /// End of the simulated time so far (µs).
+  [[nodiscard]] TimeUs now() const noexcept { return now_; }
+  [[nodiscard]] const EmulatorStats& stats() const noexcept { return stats_; }
+  [[nodiscard]] const PixelModel& model() const noexcept { return model_; }
+  [[nodiscard]] const NoiseField& noise() const noexcept { return noise_; }
+  [[nodiscard]] const EmulatorConfig& config() const noexcept { return config_; }
+  /// State of pixel (x, y) as last updated (free pixels are updated lazily).
+  [[nodiscard]] const PixelState& pixel(std::uint16_t x, std::uint16_t y) const;
+
+ private:
+  struct GridPoint {
+    double t;
+    std::uint32_t serial;
+    bool jump;  // one-sided samples differ (a breakpoint)
+  };
+  struct NoiseEvent {
+    double t;
+    std::uint32_t index;
+    std::uint32_t next;  // next noise event of the same pixel in this window
+    std::uint64_t serial;
+    EventKind kind;
+    bool on;
+    bool consumed;
+  };
+  /// A transmitter sample with its footprint constants precomputed (one exp per pixel).
+  struct Prepared {
+    double x, y;          // centre (px)
+    double radius;        // support radius (px)
+    double amp, offset;   // Gaussian: m·F = amp·exp(−q²/2) − offset for q² < qc2
+    double qc2;
+    double c, s, inv_major, inv_minor;
+    bool lit;             // modulation > 0
+    bool gaussian;
+    const TransmitterSample* sample;  // for stencils
+    [[nodiscard]] double irradiance_at(double px, double py) const noexcept;
+  };
+  struct HeapEntry {
+    double t;
+    std::uint32_t index;
+    std::uint32_t generation;
+  };
+
+  void run_window(TimeUs w0, TimeUs w1, const EventSink& sink);
+  void build_grid(double w0, double w1);
+  void draw_noise(double w1);
+  void drive_steps();
+  void catch_up(std::uint32_t index, PixelState& s, double t);
+  void drive(std::uint32_t index, PixelState& s, double ta, double tb, double ia, double ib);
+  void apply_noise(std::uint32_t index, PixelState& s, NoiseEvent& n, double lux, bool free);
+  void schedule(std::uint32_t index, PixelState& s);
+  [[nodiscard]] double irradiance(std::uint32_t index, double x, double y, const Prepared* samples) const;
+  static Prepared prepare(const TransmitterSample& s) noexcept;
+  [[nodiscard]] std::uint32_t first_noise(const PixelState& s) const noexcept;
+  std::uint32_t next_serial(std::uint32_t& counter);
+  void renumber_if_needed();
+  void prefetch_state(std::uint32_t index) const noexcept;
+
+  EmulatorConfig config_;
+  const IrradianceSource& source_;
+  Geometry geometry_;
+  std::size_t tx_count_;
+  std::vector<float> background_;
+  PixelModel model_;
+  NoiseField noise_;
+  OutputStage output_;
+  EmulatorStats stats_{};
+  std::vector<PixelState> states_;
+  TimeUs now_ = 0;
+
+  // per-window scratch, reused
+  std::vector<double> breakpoints_;
+  std::vector<double> nodes_;
+  std::vector<GridPoint> grid_;
+  std::vector<TransmitterSample> before_;  // grid point g, transmitter j at [g · tx_count_ + j]
+  std::vector<TransmitterSample> after_;
+  std::vector<Prepared> before_prep_;  // same layout as before_/after_
+  std::vector<Prepared> after_prep_;
+  std::vector<TransmitterSample> scratch_a_, scratch_b_, scratch_m_, prev_end_;
+  std::vector<std::uint32_t> driven_;
+  std::vector<std::uint32_t> due_;
+  std::vector<std::uint32_t> deferred_;  // lit at the last window end, not yet scheduled
+  std::vector<NoiseEvent> noise_events_;
+  std::vector<NoiseField::Draw> draws_;
+  // Free pixels' next actions: a timing wheel of one bucket per window over the next
+  // SparseEmulatorWheel::kSize windows (O(1) push and pop), and a heap for anything later.
+  std::vector<std::vector<HeapEntry>> wheel_ = std::vector<std::vector<HeapEntry>>(SparseEmulatorWheel::kSize);
+  std::vector<HeapEntry> overflow_;
+  std::int64_t window_index_ = 0;
+
+  SplitMix64 rng_;
+  double ramp_rate_limit_;  // k_max (1/µs): a ramp of duration r is a step if k_max·r ≤ max_ramp_relaxation
+  double next_noise_us_ = 0.0;
+  std::uint64_t noise_serial_ = 0;
+  std::uint32_t window_serial_ = 0;
+  std::uint32_t grid_serial_ = 0;
+};
+
+}  // namespace evlink::sim::emulator

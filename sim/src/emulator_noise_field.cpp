@@ -1,0 +1,126 @@
+// Per-pixel noise rates and alias sampling over the array (model and sources in noise_field.hpp).
+#include "evlink/sim/emulator/noise_field.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "evlink/core/error.hpp"
+
+namespace evlink::sim::emulator {
+
+double shot_rate_hz(const PixelConfig& c, double lux) noexcept {
+  const double knee = c.shot_knee_lux;
+  return c.shot_rate_bright_hz + (c.shot_rate_dark_hz - c.shot_rate_bright_hz) * knee / (std::max(lux, 0.0) + knee);
+}
+
+NoiseField::NoiseField(const PixelConfig& config, Geometry geometry, std::span<const float> background)
+    : config_(config), geometry_(geometry), background_(background) {
+  const std::size_t n = static_cast<std::size_t>(geometry.width) * geometry.height;
+  require(background.size() == n, "background", "must hold width × height irradiances (lux)");
+  std::vector<double> rates(n);
+  for (int kind = 0; kind < 3; ++kind) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto k = static_cast<std::uint32_t>(i);
+      rates[i] = kind == 0   ? leak_rate_hz(k)
+                 : kind == 1 ? shot_rate_hz(k, static_cast<double>(background_[i]))
+                             : hot_rate_hz(k);
+    }
+    kind_hz_[kind] = build_alias(rates, tables_[kind]);
+    total_hz_ += kind_hz_[kind];
+  }
+}
+
+double NoiseField::build_alias(std::vector<double>& rates, std::vector<AliasCell>& table) {
+  double total = 0.0;
+  for (double r : rates) total += r;
+  table.clear();
+  if (total <= 0.0) return 0.0;
+  // Vose's alias method: O(n) construction, O(1) sampling.
+  const std::size_t n = rates.size();
+  table.assign(n, AliasCell{1.0F, 0});
+  std::vector<std::uint32_t> small;
+  std::vector<std::uint32_t> large;
+  const double scale = static_cast<double>(n) / total;
+  for (std::size_t i = 0; i < n; ++i) {
+    rates[i] *= scale;
+    table[i].alias = static_cast<std::uint32_t>(i);
+    (rates[i] < 1.0 ? small : large).push_back(static_cast<std::uint32_t>(i));
+  }
+  while (!small.empty() && !large.empty()) {
+    const std::uint32_t s = small.back();
+    small.pop_back();
+    const std::uint32_t l = large.back();
+    table[s] = AliasCell{static_cast<float>(rates[s]), l};
+    rates[l] = (rates[l] + rates[s]) - 1.0;
+    if (rates[l] < 1.0) {
+      large.pop_back();
+      small.push_back(l);
+    }
+  }
+  // Leftovers (rounding) keep prob 1 and alias themselves.
+  return total;
+}
+
+double NoiseField::leak_rate_hz(std::uint32_t index) const noexcept {
+  if (config_.leak_rate_hz <= 0.0) return 0.0;
+  const double n = hash_normal(config_.seed, PixelModel::kStreamLeak, index);
+  return config_.leak_rate_hz * std::pow(10.0, config_.leak_spread_decades * n);
+}
+
+double NoiseField::shot_rate_hz(std::uint32_t index, double lux) const noexcept {
+  const double mean = emulator::shot_rate_hz(config_, lux);
+  if (mean <= 0.0) return 0.0;
+  const double n = hash_normal(config_.seed, PixelModel::kStreamShot, index);
+  return mean * std::pow(10.0, config_.shot_spread_decades * n);
+}
+
+double NoiseField::hot_rate_hz(std::uint32_t index) const noexcept {
+  if (config_.hot_pixel_fraction <= 0.0 || config_.hot_pixel_rate_hz <= 0.0) return 0.0;
+  return hash_uniform(config_.seed, PixelModel::kStreamHot, index) < config_.hot_pixel_fraction
+             ? config_.hot_pixel_rate_hz
+             : 0.0;
+}
+
+double NoiseField::rate_hz(std::uint32_t index) const noexcept {
+  return leak_rate_hz(index) + shot_rate_hz(index, static_cast<double>(background_[index])) + hot_rate_hz(index);
+}
+
+NoiseField::Draw NoiseField::draw(SplitMix64& rng) const noexcept {
+  Draw d;
+  const double pick_kind = rng.uniform() * total_hz_;
+  const double u = rng.uniform();
+  const double pol = rng.uniform();
+  int kind = pick_kind < kind_hz_[0] ? 0 : (pick_kind < kind_hz_[0] + kind_hz_[1] ? 1 : 2);
+  while (tables_[kind].empty()) kind = (kind + 2) % 3;  // rounding at a boundary
+  const std::size_t n = tables_[kind].size();
+  const double x = u * static_cast<double>(n);
+  const std::size_t column = std::min(static_cast<std::size_t>(x), n - 1);
+  d.index = static_cast<std::uint32_t>(column);
+  d.fraction = x - static_cast<double>(column);
+  if (kind == 0) {
+    d.kind = EventKind::kLeak;
+    d.on = true;
+  } else if (kind == 1) {
+    d.kind = EventKind::kShot;
+    d.on = pol < config_.shot_on_fraction;
+  } else {
+    d.kind = EventKind::kHot;
+    d.on = pol < 0.5;
+  }
+  return d;
+}
+
+void NoiseField::prefetch(const Draw& d) const noexcept {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(&tables_[static_cast<int>(d.kind) - 1][d.index]);
+#else
+  (void)d;
+#endif
+}
+
+void NoiseField::resolve(Draw& d) const noexcept {
+  const AliasCell& c = tables_[static_cast<int>(d.kind) - 1][d.index];
+  if (!(d.fraction < static_cast<double>(c.prob))) d.index = c.alias;
+}
+
+}  // namespace evlink::sim::emulator

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The evlink command line: exit codes (0 ok, 1 runtime error, 2 usage error), one-line errors
+# naming the file, and no partially written output after a failure.
+#   cli_test.sh EVLINK SOURCE_DIR
+set -u
+evlink=$1
+src=$2
+shared=${EVLINK_SHARED:-$src/../shared}/data
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+check() {  # check NAME EXPECTED_RC CMD...
+  local name=$1 want=$2
+  shift 2
+  "$@" > "$tmp/out" 2> "$tmp/err"
+  local rc=$?
+  if [ "$rc" -ne "$want" ]; then
+    echo "FAIL $name: exit $rc, expected $want"; cat "$tmp/err"; fail=1; return
+  fi
+  if [ "$want" -eq 1 ] && [ "$(wc -l < "$tmp/err")" -ne 1 ]; then
+    echo "FAIL $name: runtime errors must be one line:"; cat "$tmp/err"; fail=1; return
+  fi
+  echo "ok   $name"
+}
+
+check "no subcommand is a usage error" 2 "$evlink"
+check "unknown option is a usage error" 2 "$evlink" info --no-such-option x.raw
+check "missing file" 1 "$evlink" info "$tmp/missing.raw"
+printf '%% format EVT3;height=720;width=1280\n%% end\n\x01' > "$tmp/odd.raw"
+check "odd byte count is recovered and counted" 0 "$evlink" info --json "$tmp/odd.raw"
+grep -q '"trailing_bytes":1' "$tmp/out" || { echo "FAIL trailing byte not counted"; fail=1; }
+printf '%% format EVT9;height=720;width=1280\n%% end\n' > "$tmp/bad.raw"
+check "unknown format names the file" 1 "$evlink" info "$tmp/bad.raw"
+grep -q "bad.raw" "$tmp/err" || { echo "FAIL error does not name the file"; fail=1; }
+printf '1,2,1,10\n3,4,0,5\n' > "$tmp/back.csv"
+check "time going backwards in CSV" 1 "$evlink" convert "$tmp/back.csv" "$tmp/back.raw"
+[ ! -e "$tmp/back.raw" ] && [ ! -e "$tmp/back.raw.partial" ] || { echo "FAIL partial output left behind"; fail=1; }
+printf '1,2,1,10\n3,4,0,15\n' > "$tmp/good.csv"
+check "csv to evt3" 0 "$evlink" convert -q "$tmp/good.csv" "$tmp/good.raw"
+check "evt3 info" 0 "$evlink" info --json "$tmp/good.raw"
+grep -q '"events":2' "$tmp/out" || { echo "FAIL round trip lost events"; fail=1; }
+check "unknown output extension" 1 "$evlink" convert "$tmp/good.csv" "$tmp/out.xyz"
+check "decode rejects an unknown tracker" 2 "$evlink" decode --tracker kalman "$tmp/good.raw"
+
+if [ -f "$shared/prophesee/ecc_evt3_trigger.raw" ]; then
+  check "info on a real EVT3 file" 0 "$evlink" info --json "$shared/prophesee/ecc_evt3_trigger.raw"
+  grep -q '"events":82469' "$tmp/out" && grep -q '"triggers":2' "$tmp/out" || { echo "FAIL ecc counts"; fail=1; }
+  check "convert real EVT3 to DAT" 0 "$evlink" convert -q "$shared/prophesee/ecc_evt3_trigger.raw" "$tmp/ecc.dat"
+  check "info on the DAT" 0 "$evlink" info --json "$tmp/ecc.dat"
+  grep -q '"events":82469' "$tmp/out" || { echo "FAIL DAT lost events"; fail=1; }
+else
+  echo "skip real-file checks: $shared not found"
+fi
+if [ -f "$shared/wang2022/504hz_100m.csv.gz" ]; then
+  check "decode the 504 Hz beacon" 0 "$evlink" decode --json --bit-rate 504 \
+        --message "$shared/wang2022/message.txt" "$shared/wang2022/504hz_100m.csv.gz"
+  grep -q '"character_accuracy":1' "$tmp/out" || { echo "FAIL 504 Hz beacon not decoded exactly"; cat "$tmp/out" | head -c 600; fail=1; }
+fi
+exit $fail
