@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "evlink/io/csv.hpp"
 #include "evlink/io/evt2.hpp"
 #include "evlink/io/evt21.hpp"
 #include "evlink/io/evt3.hpp"
@@ -151,12 +152,40 @@ void BM_RawReaderEvt3File(benchmark::State& state) {
   state.SetItemsProcessed(events);
 }
 
+// CSV x,y,p,t text of the vectorized sample, parsed from memory (the file path adds only I/O).
+void BM_CsvRead(benchmark::State& state) {
+  static const std::string text = [] {
+    const std::vector<Event> events = decode_evt3_file("expelliarmus_evt3_sample.raw");
+    std::string t;
+    for (const Event& e : events) {
+      t += std::to_string(e.x) + ',' + std::to_string(e.y) + ',' + std::to_string(e.p) + ',' + std::to_string(e.t) + '\n';
+    }
+    return t;
+  }();
+  if (text.empty()) {
+    state.SkipWithError("shared/data/prophesee recording not found");
+    return;
+  }
+  std::vector<Event> out(kOutEvents);
+  std::int64_t events = 0;
+  for (auto _ : state) {
+    auto reader = open_csv_memory_reader(text, "bench.csv");
+    while (const std::size_t n = reader->read(out)) {
+      events += static_cast<std::int64_t>(n);
+      benchmark::DoNotOptimize(out.data());
+    }
+  }
+  state.SetItemsProcessed(events);
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(text.size()));
+}
+
 BENCHMARK(BM_Evt3DecodeVectorized);
 BENCHMARK(BM_Evt3DecodeSparse);
 BENCHMARK(BM_Evt2Decode);
 BENCHMARK(BM_Evt21Decode);
 BENCHMARK(BM_Evt3Encode);
 BENCHMARK(BM_RawReaderEvt3File);
+BENCHMARK(BM_CsvRead);
 
 }  // namespace
 
