@@ -33,6 +33,7 @@ namespace {
 
 constexpr int kMaxDisks = 8;
 constexpr int kMaxBlurTaps = 96;
+constexpr double kPlaneLensMinPx = 1.0;
 
 const char* const kQuadVs = R"(#version 330 core
 layout(location = 0) in vec2 a_pos;
@@ -397,6 +398,7 @@ void OsMesaRenderer::Impl::render(const Config& cfg, const SceneInstant& scene, 
     shapes.push_back(std::move(sh));
   }
   std::array<Eigen::Vector3d, 4> corners;
+  double rd_plane = 0.0;
   if (draw_plane) {
     const Eigen::Vector3d right = bg.plane_axes_w.col(0) * (0.5 * bg.plane_width_m);
     const Eigen::Vector3d down_v = bg.plane_axes_w.col(1) * (0.5 * bg.plane_height_m);
@@ -404,18 +406,24 @@ void OsMesaRenderer::Impl::render(const Config& cfg, const SceneInstant& scene, 
                bg.plane_centre_w + right + down_v, bg.plane_centre_w - right + down_v};
     for (const Eigen::Vector3d& c : corners) {
       const double z = to_camera(scene.pose, c).z();
-      if (z > 0.01) rd_max = std::max(rd_max, defocus_radius_px(cam, z));
+      if (z > 0.01) rd_plane = std::max(rd_plane, defocus_radius_px(cam, z));
     }
     upload_texture(bg.texture);
   }
-  int n_lens = 1;
-  if (rd_max >= cfg.min_defocus_px) {
-    n_lens = static_cast<int>(std::ceil(2.0 * std::numbers::pi * rd_max * rd_max));
-    n_lens = std::clamp(n_lens + (n_lens % 2), 4, cfg.max_aperture_samples - cfg.max_aperture_samples % 2);
-  }
-  last_samples = n_lens;
-  const std::vector<Eigen::Vector2d> lens = lens_samples(n_lens);
+  const auto lens_count = [&](double rd) {
+    if (rd < cfg.min_defocus_px) return 1;
+    const int n = static_cast<int>(std::ceil(2.0 * std::numbers::pi * rd * rd));
+    return std::clamp(n + (n % 2), 4, cfg.max_aperture_samples - cfg.max_aperture_samples % 2);
+  };
+  // The plane is lens-sampled only when its defocus is at least kPlaneLensMinPx; a smaller
+  // pillbox is folded into its Gaussian blur with the same variance R²/4 (one pass instead of N).
+  const bool plane_lens = rd_plane >= kPlaneLensMinPx;
+  const std::vector<Eigen::Vector2d> lens = lens_samples(lens_count(rd_max));
+  const std::vector<Eigen::Vector2d> lens_plane = lens_samples(plane_lens ? lens_count(rd_plane) : 1);
+  last_samples = static_cast<int>(std::max(lens.size(), lens_plane.size()));
   const double inv_n = 1.0 / static_cast<double>(lens.size());
+  const double inv_n_plane = 1.0 / static_cast<double>(lens_plane.size());
+  const double sigma_plane = plane_lens ? sigma : std::sqrt(sigma * sigma + 0.25 * rd_plane * rd_plane);
 
   const double f = focal_px(cam);
   const double k_focus = focus_factor(cam);
@@ -443,7 +451,7 @@ void OsMesaRenderer::Impl::render(const Config& cfg, const SceneInstant& scene, 
     glUniform1f(glGetUniformLocation(prog_plane, "u_gain"), static_cast<float>(bg.texture_gain));
     glUniform1f(glGetUniformLocation(prog_plane, "u_backdrop"), static_cast<float>(bg.reflectance));
     glUniform1f(glGetUniformLocation(prog_plane, "u_scale"),
-                static_cast<float>(sensor_lux_lambertian(cam, bg.scene_lux, 1.0) * inv_n));
+                static_cast<float>(sensor_lux_lambertian(cam, bg.scene_lux, 1.0) * inv_n_plane));
     const std::array<std::array<float, 2>, 4> uv{{{0.0f, 0.0f}, {1.0f, 0.0f}, {1.0f, 1.0f}, {0.0f, 1.0f}}};
     std::vector<float> v;
     for (const int idx : {0, 1, 2, 0, 2, 3}) {
@@ -462,7 +470,7 @@ void OsMesaRenderer::Impl::render(const Config& cfg, const SceneInstant& scene, 
     Eigen::Matrix4d world_to_cam = Eigen::Matrix4d::Identity();
     world_to_cam.topLeftCorner<3, 3>() = r_cw;
     world_to_cam.topRightCorner<3, 1>() = -(r_cw * scene.pose.position_w);
-    for (const Eigen::Vector2d& a_unit : lens) {
+    for (const Eigen::Vector2d& a_unit : lens_plane) {
       const Eigen::Vector2d a = a_unit * a_m;  // lens point (m)
       // Camera frame → clip: x_clip = (2/Wp)[f x + (f k a_x/Z_f + c_x − X0) z − f k a_x] − z (same for y),
       // w = z, z_clip = z − 0.02 (near plane at 1 cm).
@@ -483,12 +491,12 @@ void OsMesaRenderer::Impl::render(const Config& cfg, const SceneInstant& scene, 
     glDisable(GL_BLEND);
     // Gaussian lens blur at native resolution with pixel-integrated weights
     // w_k = Φ((k + ½)/σ) − Φ((k − ½)/σ), normalised; horizontal plane → plane_tmp, vertical → result.
-    const int radius = std::min(kMaxBlurTaps, static_cast<int>(std::ceil(4.5 * sigma)));
+    const int radius = std::min(kMaxBlurTaps, static_cast<int>(std::ceil(4.5 * sigma_plane)));
     std::array<float, kMaxBlurTaps + 1> wts{};
     double sum = 0.0;
     for (int k = 0; k <= radius; ++k) {
-      const double w = 0.5 * (std::erfc(-(k + 0.5) / (sigma * std::numbers::sqrt2)) -
-                              std::erfc(-(k - 0.5) / (sigma * std::numbers::sqrt2)));
+      const double w = 0.5 * (std::erfc(-(k + 0.5) / (sigma_plane * std::numbers::sqrt2)) -
+                              std::erfc(-(k - 0.5) / (sigma_plane * std::numbers::sqrt2)));
       wts[static_cast<std::size_t>(k)] = static_cast<float>(w);
       sum += k == 0 ? w : 2.0 * w;
     }

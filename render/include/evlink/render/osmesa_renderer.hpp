@@ -14,7 +14,8 @@
 //     clear value ρ E T/(4N²); the textured plane is a world-space quad whose fragments add
 //     (ρ_tex·gain − ρ) E T/(4N²), texture minified with mip-maps. The Gaussian lens blur σ is then
 //     applied as two separable passes with pixel-integrated weights Φ((k+½)/σ) − Φ((k−½)/σ),
-//     normalised (flux-conserving).
+//     normalised (flux-conserving). A plane defocused by less than 1 px is drawn once and its
+//     pillbox folded into this Gaussian with the same variance (σ² + R_d²/4).
 //  3. Emitters (LEDs, distractors) at s×s sub-samples per pixel, inside their bounding box only:
 //     per lens sample a screen-aligned quad whose fragment shader evaluates, for each profile disk
 //     (uniform ellipse a×b, local coordinates l), the exact Gaussian-blurred value
