@@ -4,13 +4,18 @@
 // bit and ~100 events per edge (as in the Wang et al. recordings: 54–175 events per bit), plus
 // 2000 background events/s near the blob. Each packet's accept() is timed with steady_clock; the
 // reported time is the sum over the stream's packets (manual time), and the counters give the
-// mean, p50, p99 and maximum per packet (µs) and the mean events per packet.
+// mean, p50, p99 and maximum per packet (µs) and the mean events per packet. On a shared machine
+// the wall-clock tail includes preemption, so the same percentiles of the thread's CPU time per
+// packet (CLOCK_THREAD_CPUTIME_ID, about 0.3 µs of call overhead) are reported as cpu_*.
 //
 //   ./build/bench/tracker_bench --benchmark_counters_tabular=true
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <string>
 #include <vector>
+
+#include <time.h>
 
 #include <benchmark/benchmark.h>
 
@@ -28,6 +33,25 @@ using evlink::testing::BlobSpec;
 using evlink::testing::BlobStream;
 
 constexpr TimeUs kPacketUs = 4000;
+
+double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
+
+// Sorted samples → mean, p50, p99 and max into counters prefixed by prefix.
+void percentile_counters(benchmark::State& state, std::vector<double>& v, const char* prefix) {
+  std::sort(v.begin(), v.end());
+  const auto at = [&v](double q) { return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))]; };
+  double sum = 0.0;
+  for (const double x : v) sum += x;
+  const std::string p(prefix);
+  state.counters[p + "us_per_packet"] = sum / static_cast<double>(v.size());
+  state.counters[p + "p50_us"] = at(0.50);
+  state.counters[p + "p99_us"] = at(0.99);
+  state.counters[p + "max_us"] = v.back();
+}
 
 BlobSpec circle_spec(double bit_rate_hz) {
   BlobSpec s;
@@ -63,34 +87,30 @@ void run_packets(benchmark::State& state, TrackerT& tracker) {
       evlink::testing::split_packets(stream.events, spec.t0, spec.t0 + spec.duration_us, kPacketUs);
   const BlobEstimate init = initial_of(spec);
   std::vector<double> per_packet_us;
+  std::vector<double> cpu_per_packet_us;
   per_packet_us.reserve(packets.size() * 16);
+  cpu_per_packet_us.reserve(packets.size() * 16);
   std::uint64_t events = 0;
   for (auto _ : state) {
     tracker.reset(init);
     double total_s = 0.0;
     for (const BlobPacket& p : packets) {
+      const double c0 = thread_cpu_us();
       const auto t0 = std::chrono::steady_clock::now();
       tracker.accept(p.events, p.t_end);
       const auto t1 = std::chrono::steady_clock::now();
+      const double c1 = thread_cpu_us();
       const double s = std::chrono::duration<double>(t1 - t0).count();
       total_s += s;
       per_packet_us.push_back(s * 1e6);
+      cpu_per_packet_us.push_back(c1 - c0);
       events += p.events.size();
     }
     benchmark::DoNotOptimize(tracker.estimate());
     state.SetIterationTime(total_s);
   }
-  std::sort(per_packet_us.begin(), per_packet_us.end());
-  const auto at = [&per_packet_us](double q) {
-    const auto i = static_cast<std::size_t>(q * static_cast<double>(per_packet_us.size() - 1));
-    return per_packet_us[i];
-  };
-  double sum = 0.0;
-  for (const double v : per_packet_us) sum += v;
-  state.counters["us_per_packet"] = sum / static_cast<double>(per_packet_us.size());
-  state.counters["p50_us"] = at(0.50);
-  state.counters["p99_us"] = at(0.99);
-  state.counters["max_us"] = per_packet_us.back();
+  percentile_counters(state, per_packet_us, "");
+  percentile_counters(state, cpu_per_packet_us, "cpu_");
   state.counters["events_per_packet"] =
       static_cast<double>(stream.events.size()) / static_cast<double>(packets.size());
   state.SetItemsProcessed(static_cast<std::int64_t>(events));

@@ -225,12 +225,11 @@ BlobMeasurement BlobMomentEstimator::measure(EventSpan events, TimeUs t_end, con
     const double cx = ox + mx + first.vx_per_us * tbar_age_us;
     const double cy = oy + my + first.vy_per_us * tbar_age_us;
     MomentSums trimmed;
-    if (!info.allFinite()) {
-      // Cannot happen with the floor; keep the first pass.
-    } else if (!accumulate(events, t_end, cx, cy, decay_, second, 1, trimmed)) {
+    if (!accumulate(events, t_end, cx, cy, decay_, second, 1, trimmed)) {
       throw std::out_of_range("blob measurement: events are not time-sorted (packet ending at " +
                               std::to_string(t_end) + " us)");
-    } else if (trimmed.used > 0) {
+    }
+    if (trimmed.used > 0) {
       out.events_rejected = trimmed.seen - trimmed.used;
       sums = trimmed;
       moments_of(sums, mx, my, c);

@@ -75,7 +75,7 @@ void EkfTracker::reset(const BlobEstimate& initial) {
 }
 
 Eigen::Vector2d EkfTracker::whitened_residual(const State& x, const Eigen::Vector2d& e, int sigma,
-                                              ResidualJacobian* J) noexcept {
+                                              ResidualJacobian* J, Eigen::Vector2d* u) noexcept {
   const double c = std::cos(x(kTheta));
   const double s = std::sin(x(kTheta));
   const double a1 = 1.0 / x(kLambda1);
@@ -88,6 +88,7 @@ Eigen::Vector2d EkfTracker::whitened_residual(const State& x, const Eigen::Vecto
   const double w1 = a1 * u1;
   const double w2 = a2 * u2;
   const Eigen::Vector2d y(c * w1 - s * w2, s * w1 + c * w2);
+  if (u != nullptr) *u = Eigen::Vector2d(u1, u2);
   if (J != nullptr) {
     // M = R A R^T (symmetric).
     const double m00 = a1 * c * c + a2 * s * s;
@@ -159,18 +160,10 @@ void EkfTracker::process_event(const Event& ev) {
 
   const int sigma = signed_polarity(ev);
   const Eigen::Vector2d e(static_cast<double>(ev.x), static_cast<double>(ev.y));
-  // This event's u = R(θ)^T ẽ against the prior p, θ and d; it joins the ring after the update.
-  Eigen::Vector2d u_new;
-  {
-    const double c = std::cos(x_(kTheta));
-    const double sn = std::sin(x_(kTheta));
-    const double sg = static_cast<double>(sigma);
-    const double ex = e.x() - x_(kPx) - sg * x_(kDx);
-    const double ey = e.y() - x_(kPy) - sg * x_(kDy);
-    u_new = Eigen::Vector2d(c * ex + sn * ey, -sn * ex + c * ey);
-  }
+  // u = R(θ)^T ẽ against the prior p, θ and d joins the ring after the update.
   ResidualJacobian Jy;
-  const Eigen::Vector2d y = whitened_residual(x_, e, sigma, &Jy);
+  Eigen::Vector2d u_new;
+  const Eigen::Vector2d y = whitened_residual(x_, e, sigma, &Jy, &u_new);
   ShapeJacobian Js;
   const double s = shape_statistic(x_, std::span<const Eigen::Vector2d>(ring_.data(), ring_count_), &Js);
   // Degrees of freedom counted with the current event: 2(n + 1) for n buffered events.

@@ -119,9 +119,10 @@ class EkfTracker final : public Tracker {
   [[nodiscard]] double gate_px() const noexcept { return gate_px_; }
 
   /// Whitened residual y = R A R^T (e − p − σ d) of an event at e (px) with signed polarity
-  /// sigma (±1), and optionally ∂y/∂x.
+  /// sigma (±1), optionally ∂y/∂x and u = R^T (e − p − σ d).
   [[nodiscard]] static Eigen::Vector2d whitened_residual(const State& x, const Eigen::Vector2d& e, int sigma,
-                                                         ResidualJacobian* J = nullptr) noexcept;
+                                                         ResidualJacobian* J = nullptr,
+                                                         Eigen::Vector2d* u = nullptr) noexcept;
   /// Shape statistic s = Σ_j ||A u_j||² over the buffered u_j, and optionally ∂s/∂x.
   [[nodiscard]] static double shape_statistic(const State& x, std::span<const Eigen::Vector2d> u,
                                               ShapeJacobian* J = nullptr) noexcept;

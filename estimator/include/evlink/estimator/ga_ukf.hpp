@@ -42,11 +42,19 @@
 // stay within half a period of the mean (otherwise the wrap folds them back and P shrinks).
 //
 // Gating: a packet whose centre innovation has ν_p^T S_pp^-1 ν_p > gate_chi2 (χ²_2) is not used
-// (counted in stats().gated; the shape components do not gate, since a few noise events inside
-// the gate can move the second moments far more than their sampling noise); per event, BlobMomentEstimator uses only events inside an EventGate built from
-// the predicted centre, velocity, shape and position covariance. lost() after
-// max_unsupported_packets packets in a row without an update, or when the position standard
-// deviation exceeds max_position_std_px.
+// (counted in stats().gated). The shape components do not gate: a few noise events inside the
+// association gate move the second moments far more than their sampling noise. Per event,
+// BlobMomentEstimator uses only the events inside an EventGate built from the predicted centre,
+// velocity, shape and position covariance. lost() after max_unsupported_packets packets in a row
+// without an update, or when the position standard deviation exceeds max_position_std_px.
+//
+// Shape: as in the paper, the axes are those of the packet's event cloud, so a fast blob's major
+// axis includes its motion blur (at 10 000 px/s a 3 px blob measures ≈ 9 px along its motion with
+// the default β); the centre is unaffected.
+//
+// Beyond the paper's text (each needed for the tests to pass, each documented where it is made):
+// the centroid time τ̄ in h, the per-event gate and the trimming pass of BlobMomentEstimator, the
+// centre-only packet gate, the axial option with axis relabelling, and the cap on Var(θ).
 #pragma once
 
 #include <cmath>
