@@ -115,13 +115,13 @@ void MetavisionSource::run(const LiveSink& sink, const std::atomic<bool>& stop) 
       s.carry = bytes[i];
       s.have_carry = true;
     }
-    std::span<const std::uint16_t> todo(s.words);
-    while (!todo.empty()) {
+    std::span<const std::uint16_t> pending(s.words);
+    while (!pending.empty()) {
       std::size_t consumed = 0;
       s.triggers.clear();
-      const std::size_t got = s.decoder->decode(todo, s.events, consumed, &s.triggers);
+      const std::size_t got = s.decoder->decode(pending, s.events, consumed, &s.triggers);
       sink(EventSpan(s.events.data(), got), s.triggers);
-      todo = todo.subspan(consumed);
+      pending = pending.subspan(consumed);
     }
   }
   s.stream->stop();
