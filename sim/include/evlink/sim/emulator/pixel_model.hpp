@@ -14,7 +14,7 @@
 //       by a 4096-point inverse-CDF table (piecewise linear; the tails are cut at ±3.66 σ).
 //   (5) refractory, reset at its end  the comparator is blind from t_cross until
 //       t_reset = t_stamp + t_refr; then V_ref := V(t_reset)
-//       (IEBCS dvs_sensor.py l.323-334; the TODO in v2e emulator.py l.830-850). Events of the
+//       (IEBCS dvs_sensor.py l.323-334; the open remark in v2e emulator.py l.830-850). Events of the
 //       pixel, noise ones included, are therefore always ≥ t_refr apart.
 //
 // Exact solution used on one integration piece [t0, t1] on which u is affine (u0 → u1, slope s)
