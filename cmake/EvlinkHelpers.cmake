@@ -20,11 +20,15 @@ if(EVLINK_SANITIZE)
   add_link_options(-fsanitize=${EVLINK_SANITIZE})
 endif()
 
-# One GoogleTest executable per test folder: every *_test.cpp below DIR is compiled into
-# test_<NAME> and its tests are registered with ctest under the label NAME.
+# One GoogleTest executable per test folder: every *_test.cpp below DIR (except below the
+# sub-folders named in EXCLUDE, which have their own executable) is compiled into test_<NAME> and
+# its tests are registered with ctest under the label NAME.
 function(evlink_add_test_dir name dir)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LIBS;EXCLUDE" ${ARGN})
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS "${dir}/*_test.cpp")
+  foreach(sub ${ARG_EXCLUDE})
+    list(FILTER srcs EXCLUDE REGEX "/${dir}/${sub}/")
+  endforeach()
   if(NOT srcs)
     return()
   endif()

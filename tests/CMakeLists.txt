@@ -14,7 +14,7 @@ evlink_warnings(evlink_testing)
 evlink_add_test_dir(io estimator/io LIBS evlink::core)
 evlink_add_test_dir(estimator estimator/estimator LIBS evlink::estimator)
 if(TARGET evlink_fileio)
-  evlink_add_test_dir(apps apps LIBS evlink_fileio evlink::estimator)
+  evlink_add_test_dir(apps apps LIBS evlink_fileio evlink::estimator EXCLUDE testbed)
   if(TARGET test_apps AND HDF5_FOUND)
     # The HDF5 tests build synthetic Metavision files with libhdf5 itself.
     target_link_libraries(test_apps PRIVATE HDF5::HDF5)
@@ -27,6 +27,9 @@ endif()
 if(TARGET evlink_sim)
   evlink_add_test_dir(sim sim LIBS evlink::sim)
 endif()
+if(TARGET evlink_testbed)
+  evlink_add_test_dir(testbed apps/testbed LIBS evlink::testbed)
+endif()
 
 # The estimator must build beside a real camera: no OpenCV, yaml-cpp, GL/OSMesa, sim/ or render/.
 add_test(NAME estimator_include_hygiene
@@ -37,6 +40,12 @@ add_test(NAME estimator_include_hygiene
 if(TARGET evlink AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.sh)
   add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.sh $<TARGET_FILE:evlink>
                             ${PROJECT_SOURCE_DIR})
+endif()
+
+# The testbed's command line: run, sweep (shards in parallel processes, resume), merge, floors.
+if(TARGET evlink AND TARGET evlink_testbed)
+  add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/sweep_cli_test.sh $<TARGET_FILE:evlink>
+                                  ${PROJECT_SOURCE_DIR})
 endif()
 
 if(EVLINK_BUILD_FUZZ)

@@ -8,11 +8,22 @@ class App;
 
 namespace evlink::cli {
 
+/// Thrown by a command that has already printed its reason and wants a non-zero exit code
+/// (e.g. a sweep whose scores fall below their floors). main() returns `code`.
+struct ExitStatus {
+  int code = 1;
+};
+
 void add_info_command(CLI::App& app);
 void add_convert_command(CLI::App& app);
 void add_decode_command(CLI::App& app);
 #ifdef EVLINK_HAVE_SIM
 void add_render_command(CLI::App& app);
+void add_simulate_command(CLI::App& app);   // cmd_simulate.cpp
+void add_run_command(CLI::App& app);        // cmd_run.cpp
+void add_sweep_command(CLI::App& app);      // cmd_sweep.cpp (sweep, merge, report)
+void add_view_command(CLI::App& app);       // cmd_view.cpp
+void add_compare_real_command(CLI::App& app);  // cmd_compare_real.cpp
 #endif
 
 }  // namespace evlink::cli

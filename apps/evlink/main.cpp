@@ -17,6 +17,11 @@ int main(int argc, char** argv) {
   evlink::cli::add_decode_command(app);
 #ifdef EVLINK_HAVE_SIM
   evlink::cli::add_render_command(app);
+  evlink::cli::add_simulate_command(app);
+  evlink::cli::add_run_command(app);
+  evlink::cli::add_sweep_command(app);
+  evlink::cli::add_view_command(app);
+  evlink::cli::add_compare_real_command(app);
 #endif
   try {
     app.parse(argc, argv);
@@ -29,6 +34,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::cerr << "evlink: usage error: " << e.what() << "\n(run 'evlink --help')\n";
     return 2;
+  } catch (const evlink::cli::ExitStatus& e) {
+    return e.code;
   } catch (const evlink::Error& e) {
     std::cerr << "evlink: error: " << e.what() << '\n';
     return 1;
