@@ -20,6 +20,7 @@
 #include "commands.hpp"
 #include "evlink/core/error.hpp"
 #include "evlink/sim/sweep.hpp"
+#include "evlink/testbed/paper_tables.hpp"
 #include "evlink/testbed/report.hpp"
 #include "evlink/testbed/sweep_runner.hpp"
 #include "progress.hpp"
@@ -193,6 +194,26 @@ void add_sweep_command(CLI::App& app) {
   merge->callback([mopt] {
     const int rc = run_merge_command(*mopt);
     if (rc != 0) throw ExitStatus{rc};
+  });
+
+  struct PaperOptions {
+    std::string disk, range, output, section = "tables";
+  };
+  auto popt = std::make_shared<PaperOptions>();
+  CLI::App* paper = app.add_subcommand("paper-tables", "The paper's tables beside ours, from the paper sweeps' results");
+  paper->add_option("--disk", popt->disk, "output directory of scenarios/paper/disk_sweep.yaml");
+  paper->add_option("--range", popt->range, "output directory of scenarios/paper/range_sweep.yaml");
+  paper->add_option("-o,--output", popt->output, "markdown file whose marked section is replaced")->required();
+  paper->add_option("--section", popt->section, "name of the marked section")->capture_default_str();
+  paper->callback([popt] {
+    const auto load = [](const std::string& dir) {
+      if (dir.empty()) return std::vector<testbed::ResultRow>{};
+      return testbed::read_results_csv(std::filesystem::path(dir) / "results.csv");
+    };
+    if (popt->disk.empty() && popt->range.empty()) throw ConfigError("--disk/--range", "give at least one sweep directory");
+    testbed::replace_marked_section(popt->output, popt->section,
+                                    testbed::paper_tables_markdown(load(popt->disk), load(popt->range)));
+    std::cout << "tables written to " << popt->output << '\n';
   });
 
   auto dir = std::make_shared<std::string>();

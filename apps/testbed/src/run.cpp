@@ -79,7 +79,7 @@ class TruthTable {
 
 // The upper bound: a decoder fed the events that fall inside the true footprint. The region is
 // the disk of radius max(scale · a*, floor) around the true centre at the event's time (a* the
-// second-moment semi-axis, 2σ for a Gaussian spot: the default 2 a* = 4σ holds the whole footprint).
+// second-moment semi-axis, 2σ for a Gaussian spot: the default 1.25 a* = 2.5σ is the pipeline's region rule).
 class OracleReceiver {
  public:
   OracleReceiver(const estimator::OokDecoder::Config& decoder, const TruthTable& truth, double scale,
