@@ -24,6 +24,7 @@ void add_run_command(CLI::App& app);        // cmd_run.cpp
 void add_sweep_command(CLI::App& app);      // cmd_sweep.cpp (sweep, merge, report)
 void add_view_command(CLI::App& app);       // cmd_view.cpp
 void add_compare_real_command(CLI::App& app);  // cmd_compare_real.cpp
+void add_emulate_command(CLI::App& app);    // cmd_emulate.cpp (video input)
 #endif
 
 }  // namespace evlink::cli

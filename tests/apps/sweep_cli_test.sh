@@ -64,4 +64,16 @@ check "an unknown tracker" 1 "$evlink" run "$src/scenarios/ci_moving.yaml" -q --
 check "a bad override" 1 "$evlink" run "$src/scenarios/ci_moving.yaml" -q --set motion.speed_px_s=fast -o "$tmp/x"
 check "a bad shard" 1 "$evlink" sweep "$sweep" -q -o "$tmp/x" --shard 3/3
 check "report rewrites" 0 "$evlink" report "$tmp/both"
+
+# Video input: frames rendered from a scenario, then emulated.
+mkdir -p "$tmp/frames"
+for i in 0 1 2 3; do
+  "$evlink" render "$src/scenarios/ci_moving.yaml" --at $((i * 1000)) -o "$tmp/frames/f$i.png" > /dev/null || fail=1
+done
+check "emulate a frame directory" 0 "$evlink" emulate --frames "$tmp/frames" --fps 1000 -o "$tmp/video.raw" -q
+check "its events are an EVT3 file" 0 "$evlink" info --json "$tmp/video.raw"
+grep -q '"width":320' "$tmp/out" || { echo "FAIL emulated geometry"; cat "$tmp/out"; fail=1; }
+check "frames need a rate" 1 "$evlink" emulate --frames "$tmp/frames" -o "$tmp/nofps.raw" -q
+[ ! -e "$tmp/nofps.raw" ] && [ ! -e "$tmp/nofps.raw.partial" ] || { echo "FAIL partial output left behind"; fail=1; }
+check "a missing video" 1 "$evlink" emulate --video "$tmp/none.mp4" -o "$tmp/v.raw" -q
 exit $fail
