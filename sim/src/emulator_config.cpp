@@ -20,7 +20,10 @@ EmulatorConfig EmulatorConfig::evk4() {
   p.cutoff_ref_hz = 4000.0;
   p.cutoff_ref_lux = 1000.0;
   p.cutoff_min_hz = 1.0;        // placeholder: keeps τ finite in the dark (f_c(0) = 4 Hz anyway)
-  p.cutoff_max_hz = 12000.0;    // placeholder: lets a bright 10 kHz OOK through (">10 000 fps" spec)
+  // placeholder: lets a bright 10 kHz OOK through (">10 000 fps" spec). The Wang et al. 2022
+  // beacon recordings need 200 Hz (docs/sim-to-real.md); that camera and its biases are unknown,
+  // so their twins set it in their emulator section and this default stays.
+  p.cutoff_max_hz = 12000.0;
   // Thresholds: the research note's recommended span θ ≈ 0.1–0.4 (simulators.md §c); OFF a little
   // above ON so that ON:OFF ≈ 1.1, as in the Wang et al. 2022 beacon recordings (1.13).
   p.threshold_on = 0.20;

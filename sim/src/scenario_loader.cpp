@@ -2,8 +2,10 @@
 #include "evlink/sim/scenario_loader.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -103,6 +105,27 @@ class Section {
                     quoted(static_cast<const YAML::Node&>(node_)[key]));
     }
     return static_cast<long long>(*v);
+  }
+
+  /// A non-negative integer that fits in T (counts, capacities).
+  template <typename T>
+  std::optional<T> count(const std::string& key, const std::string& unit) {
+    const std::optional<long long> v = integer(key, unit);
+    if (!v) return std::nullopt;
+    const auto top = static_cast<long double>(std::numeric_limits<T>::max());
+    if (*v < 0 || static_cast<long double>(*v) > top) {
+      fail(key, "must be an integer in [0, " + std::to_string(std::numeric_limits<T>::max()) + "]" +
+                    (unit.empty() ? std::string() : " (" + unit + ")"));
+    }
+    return static_cast<T>(*v);
+  }
+
+  std::optional<bool> flag(const std::string& key) {
+    const YAML::Node n = find(key);
+    if (!n.IsDefined() || n.IsNull()) return std::nullopt;
+    bool v = false;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) fail(key, "expected true or false, got " + quoted(n));
+    return v;
   }
 
   std::optional<std::string> text(const std::string& key) {
@@ -427,6 +450,280 @@ PassThroughSection pass_through(Section& root, const std::string& key) {
   return p;
 }
 
+// ---- emulator: -------------------------------------------------------------------------------
+
+// The noise seed when the scenario does not pin pixel.seed: splitmix64 of the scenario seed mixed
+// with a fixed tag, so that neighbouring scenario seeds give unrelated noise and the emulator's
+// stream never coincides with the motion models' (which use the scenario seed directly).
+std::uint64_t derived_emulator_seed(std::uint64_t scenario_seed) {
+  std::uint64_t z = scenario_seed ^ 0x656d756c61746f72ULL;  // "emulator"
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30U)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27U)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31U);
+}
+
+emulator::EmulatorConfig read_emulator(Section& root, std::uint64_t scenario_seed) {
+  Section e = root.sub("emulator");
+  const std::string preset =
+      e.choice<std::string>("preset", {{"evk4", "evk4"}, {"clean", "clean"}, {"noisy", "noisy"}}).value_or("evk4");
+  emulator::EmulatorConfig c = emulator::EmulatorConfig::preset(preset);
+  {
+    Section s = e.sub("pixel");
+    emulator::PixelConfig& p = c.pixel;
+    p.dark_lux = s.number("dark_lux", "lux", p.dark_lux);
+    p.lowpass = s.flag("lowpass").value_or(p.lowpass);
+    p.cutoff_ref_hz = s.number("cutoff_ref_hz", "Hz", p.cutoff_ref_hz);
+    p.cutoff_ref_lux = s.number("cutoff_ref_lux", "lux", p.cutoff_ref_lux);
+    p.cutoff_min_hz = s.number("cutoff_min_hz", "Hz", p.cutoff_min_hz);
+    p.cutoff_max_hz = s.number("cutoff_max_hz", "Hz", p.cutoff_max_hz);
+    p.threshold_on = s.number("threshold_on", "log units", p.threshold_on);
+    p.threshold_off = s.number("threshold_off", "log units", p.threshold_off);
+    p.threshold_sigma = s.number("threshold_sigma", "log units", p.threshold_sigma);
+    p.threshold_min = s.number("threshold_min", "log units", p.threshold_min);
+    p.refractory_us = s.number("refractory_us", "µs", p.refractory_us);
+    p.latency_us = s.number("latency_us", "µs", p.latency_us);
+    p.jitter_us = s.number("jitter_us", "µs", p.jitter_us);
+    p.leak_rate_hz = s.number("leak_rate_hz", "Hz", p.leak_rate_hz);
+    p.leak_spread_decades = s.number("leak_spread_decades", "decades", p.leak_spread_decades);
+    p.shot_rate_dark_hz = s.number("shot_rate_dark_hz", "Hz", p.shot_rate_dark_hz);
+    p.shot_rate_bright_hz = s.number("shot_rate_bright_hz", "Hz", p.shot_rate_bright_hz);
+    p.shot_knee_lux = s.number("shot_knee_lux", "lux", p.shot_knee_lux);
+    p.shot_spread_decades = s.number("shot_spread_decades", "decades", p.shot_spread_decades);
+    p.shot_on_fraction = s.number("shot_on_fraction", "fraction", p.shot_on_fraction);
+    p.hot_pixel_fraction = s.number("hot_pixel_fraction", "fraction", p.hot_pixel_fraction);
+    p.hot_pixel_rate_hz = s.number("hot_pixel_rate_hz", "Hz", p.hot_pixel_rate_hz);
+    p.seed = s.count<std::uint64_t>("seed", "").value_or(derived_emulator_seed(scenario_seed));
+    s.finish();
+  }
+  {
+    Section s = e.sub("sensor");
+    c.sensor.erc_max_rate_eps = s.number("erc_max_rate_eps", "events/s", c.sensor.erc_max_rate_eps);
+    c.sensor.erc_period_us = s.integer("erc_period_us", "µs").value_or(c.sensor.erc_period_us);
+    s.finish();
+  }
+  c.window_us = e.integer("window_us", "µs").value_or(c.window_us);
+  c.max_motion_px = e.number("max_motion_px", "px", c.max_motion_px);
+  c.max_log_step = e.number("max_log_step", "log units", c.max_log_step);
+  const std::optional<long long> pieces = e.integer("max_pieces", "pieces per step");
+  if (pieces && (*pieces < 1 || *pieces > 4096)) e.fail("max_pieces", "must lie in [1, 4096] (pieces per step)");
+  c.max_pieces = static_cast<int>(pieces.value_or(c.max_pieces));
+  c.max_ramp_relaxation = e.number("max_ramp_relaxation", "dimensionless", c.max_ramp_relaxation);
+  e.checked([&] { emulator::validate(c); });
+  e.finish();
+  return c;
+}
+
+// ---- estimator: ------------------------------------------------------------------------------
+
+void read_measurement(Section& tracker, estimator::BlobMomentConfig& m) {
+  Section s = tracker.sub("measurement");
+  m.temporal_decay_per_s = s.number("temporal_decay_per_s", "1/s", m.temporal_decay_per_s);
+  m.variance_floor_px2 = s.number("variance_floor_px2", "px²", m.variance_floor_px2);
+  m.min_events = s.count<std::size_t>("min_events", "events").value_or(m.min_events);
+  m.min_effective_count = s.number("min_effective_count", "events", m.min_effective_count);
+  m.trim_chi2 = s.number("trim_chi2", "dimensionless", m.trim_chi2);
+  m.centroid_variance_floor_px2 = s.number("centroid_variance_floor_px2", "px²", m.centroid_variance_floor_px2);
+  m.log_axis_variance_floor = s.number("log_axis_variance_floor", "dimensionless", m.log_axis_variance_floor);
+  m.orientation_variance_floor_rad2 =
+      s.number("orientation_variance_floor_rad2", "rad²", m.orientation_variance_floor_rad2);
+  m.orientation_variance_max_rad2 = s.number("orientation_variance_max_rad2", "rad²", m.orientation_variance_max_rad2);
+  m.off_event_weight = s.number("off_event_weight", "fraction", m.off_event_weight);
+  s.checked([&] { const estimator::BlobMomentEstimator probe(m); });
+  s.finish();
+}
+
+// GaUkf and EuclideanUkf share BlobUkfConfig; constructing a Tracker from it is its validation.
+template <typename Tracker>
+void read_blob_ukf(Section& est, const std::string& key, estimator::BlobUkfConfig& c) {
+  Section s = est.sub(key);
+  read_measurement(s, c.measurement);
+  {
+    Section sp = s.sub("sigma_points");
+    c.sigma_points.alpha = sp.number("alpha", "dimensionless", c.sigma_points.alpha);
+    c.sigma_points.beta = sp.number("beta", "dimensionless", c.sigma_points.beta);
+    c.sigma_points.kappa = sp.number("kappa", "dimensionless", c.sigma_points.kappa);
+    sp.finish();
+  }
+  c.axial_orientation = s.flag("axial_orientation").value_or(c.axial_orientation);
+  c.centroid_time_correction = s.flag("centroid_time_correction").value_or(c.centroid_time_correction);
+  c.acceleration_noise_psd = s.number("acceleration_noise_psd", "px²/s³", c.acceleration_noise_psd);
+  c.log_axis_noise_psd = s.number("log_axis_noise_psd", "1/s", c.log_axis_noise_psd);
+  c.orientation_noise_psd = s.number("orientation_noise_psd", "rad²/s", c.orientation_noise_psd);
+  c.angular_acceleration_noise_psd = s.number("angular_acceleration_noise_psd", "rad²/s³", c.angular_acceleration_noise_psd);
+  c.minor_axis_trend_gain = s.number("minor_axis_trend_gain", "dimensionless", c.minor_axis_trend_gain);
+  c.minor_axis_trend_limit = s.number("minor_axis_trend_limit", "log units", c.minor_axis_trend_limit);
+  c.gate_chi2 = s.number("gate_chi2", "dimensionless", c.gate_chi2);
+  c.event_gate_chi2 = s.number("event_gate_chi2", "dimensionless", c.event_gate_chi2);
+  c.event_gate_floor_px = s.number("event_gate_floor_px", "px", c.event_gate_floor_px);
+  c.initial_position_std_px = s.number("initial_position_std_px", "px", c.initial_position_std_px);
+  c.initial_velocity_std_px_per_s = s.number("initial_velocity_std_px_per_s", "px/s", c.initial_velocity_std_px_per_s);
+  c.initial_log_axis_std = s.number("initial_log_axis_std", "log units", c.initial_log_axis_std);
+  c.initial_orientation_std_rad = s.number("initial_orientation_std_rad", "rad", c.initial_orientation_std_rad);
+  c.initial_angular_rate_std_rad_per_s =
+      s.number("initial_angular_rate_std_rad_per_s", "rad/s", c.initial_angular_rate_std_rad_per_s);
+  c.max_unsupported_packets = s.count<int>("max_unsupported_packets", "packets").value_or(c.max_unsupported_packets);
+  c.max_position_std_px = s.number("max_position_std_px", "px", c.max_position_std_px);
+  s.checked([&] { const Tracker probe(c); });
+  s.finish();
+}
+
+template <std::size_t N>
+std::array<double, N> read_array(Section& s, const std::string& key, const std::string& unit,
+                                 const std::array<double, N>& def) {
+  const YAML::Node n = s.find(key);
+  if (!n.IsDefined() || n.IsNull()) return def;
+  const std::string expect = "expected a list of " + std::to_string(N) + " numbers (" + unit + ")";
+  if (!n.IsSequence() || n.size() != N) s.fail(key, expect + ", got " + value_text(n));
+  std::array<double, N> out{};
+  for (std::size_t i = 0; i < N; ++i) {
+    try {
+      out[i] = n[i].as<double>();
+    } catch (const YAML::Exception&) {
+      fail_at(s.ctx(), n[i].Mark(), s.key_path(key) + "[" + std::to_string(i) + "]", expect);
+    }
+  }
+  return out;
+}
+
+void read_ekf(Section& est, estimator::EkfTrackerConfig& c) {
+  Section s = est.sub("ekf");
+  const std::optional<std::string> preset = s.choice<std::string>("preset", {{"car", "car"}, {"spin_dot", "spin_dot"}});
+  if (preset) c = *preset == "car" ? estimator::EkfTrackerConfig::car() : estimator::EkfTrackerConfig::spin_dot();
+  c.initial_variance = read_array(s, "initial_variance", "px², px²/s², px², rad², rad²/s², px²", c.initial_variance);
+  c.process_noise = read_array(s, "process_noise", "units of initial_variance per s", c.process_noise);
+  c.ring_length = s.count<std::size_t>("ring_length", "events").value_or(c.ring_length);
+  c.base_gate_px = s.number("base_gate_px", "px", c.base_gate_px);
+  c.adaptive_gate = s.flag("adaptive_gate").value_or(c.adaptive_gate);
+  c.gate_adapt_rate_per_s = s.number("gate_adapt_rate_per_s", "1/s", c.gate_adapt_rate_per_s);
+  c.gate_axis_factor = s.number("gate_axis_factor", "dimensionless", c.gate_axis_factor);
+  c.gate_adapt_position_variance_px2 =
+      s.number("gate_adapt_position_variance_px2", "px²", c.gate_adapt_position_variance_px2);
+  c.gate_on_prediction = s.flag("gate_on_prediction").value_or(c.gate_on_prediction);
+  c.min_axis_px = s.number("min_axis_px", "px", c.min_axis_px);
+  c.max_unsupported_packets = s.count<int>("max_unsupported_packets", "packets").value_or(c.max_unsupported_packets);
+  c.max_position_std_px = s.number("max_position_std_px", "px", c.max_position_std_px);
+  s.checked([&] { const estimator::EkfTracker probe(c); });
+  s.finish();
+}
+
+void read_filter(Section& est, estimator::GridSpatialFilter::Config& c) {
+  Section s = est.sub("filter");
+  c.cell_px = s.count<int>("cell_px", "px").value_or(c.cell_px);
+  c.min_events_per_cell = s.count<std::uint32_t>("min_events_per_cell", "events").value_or(c.min_events_per_cell);
+  c.relative_threshold = s.number("relative_threshold", "fraction of the busiest cell", c.relative_threshold);
+  c.neighbour_radius_cells = s.count<int>("neighbour_radius_cells", "cells").value_or(c.neighbour_radius_cells);
+  c.roi_margin_px = s.number("roi_margin_px", "px", c.roi_margin_px);
+  c.output_capacity_events = s.count<std::size_t>("output_capacity_events", "events").value_or(c.output_capacity_events);
+  s.checked([&] { const estimator::GridSpatialFilter probe(c); });
+  s.finish();
+}
+
+void read_acquisition(Section& est, estimator::Acquisition::Config& c) {
+  Section s = est.sub("acquisition");
+  c.cell_px = s.count<int>("cell_px", "px").value_or(c.cell_px);
+  c.window_us = s.integer("window_us", "µs").value_or(c.window_us);
+  c.max_flip_gap_us = s.integer("max_flip_gap_us", "µs").value_or(c.max_flip_gap_us);
+  c.min_flip_interval_us = s.integer("min_flip_interval_us", "µs").value_or(c.min_flip_interval_us);
+  c.min_flips_per_pixel = s.count<std::uint32_t>("min_flips_per_pixel", "flips").value_or(c.min_flips_per_pixel);
+  c.min_flickering_neighbours =
+      s.count<std::uint32_t>("min_flickering_neighbours", "pixels").value_or(c.min_flickering_neighbours);
+  c.min_pixels = s.count<std::uint32_t>("min_pixels", "pixels").value_or(c.min_pixels);
+  c.min_fill = s.number("min_fill", "fraction", c.min_fill);
+  c.min_score = s.number("min_score", "pixels", c.min_score);
+  c.max_window_events = s.count<std::size_t>("max_window_events", "events").value_or(c.max_window_events);
+  c.max_candidates = s.count<std::size_t>("max_candidates", "candidates").value_or(c.max_candidates);
+  c.dense_fallback = s.flag("dense_fallback").value_or(c.dense_fallback);
+  c.dense_window_us = s.integer("dense_window_us", "µs").value_or(c.dense_window_us);
+  c.dense_min_events = s.count<std::uint32_t>("dense_min_events", "events").value_or(c.dense_min_events);
+  c.dense_min_contrast = s.number("dense_min_contrast", "block events / mean block", c.dense_min_contrast);
+  c.burst_bin_us = s.integer("burst_bin_us", "µs").value_or(c.burst_bin_us);
+  c.dense_min_dispersion = s.number("dense_min_dispersion", "variance / mean", c.dense_min_dispersion);
+  s.checked([&] { const estimator::Acquisition probe(c); });
+  s.finish();
+}
+
+void read_decoder(Section& est, estimator::OokDecoder::Config& c) {
+  Section s = est.sub("decoder");
+  {
+    // bit_rate_hz: a number, or `auto` (= 0: the decoder estimates the rate).
+    const YAML::Node n = s.find("bit_rate_hz");
+    if (n.IsDefined() && n.IsScalar() && n.Scalar() == "auto") {
+      c.bit_rate_hz = 0.0;
+    } else {
+      c.bit_rate_hz = s.number("bit_rate_hz", "bit/s; or auto", c.bit_rate_hz);
+    }
+  }
+  c.framing = s.choice<FrameFormat>("framing", {{"uart_7e2_msb", FrameFormat::kUart7E2MsbFirst},
+                                                 {"uart_8n1_lsb", FrameFormat::kUart8N1LsbFirst}})
+                  .value_or(c.framing);
+  c.contrast = s.number("contrast", "units of L per event", c.contrast);
+  c.corner_fraction = s.number("corner_fraction", "corner frequency / bit rate", c.corner_fraction);
+  c.adaptive_thresholds = s.flag("adaptive_thresholds").value_or(c.adaptive_thresholds);
+  c.centred_thresholds = s.flag("centred_thresholds").value_or(c.centred_thresholds);
+  c.kappa = s.number("kappa", "fraction of the mean peak", c.kappa);
+  c.peak_ema_beta = s.number("peak_ema_beta", "EMA weight per run", c.peak_ema_beta);
+  c.min_threshold = s.number("min_threshold", "units of L", c.min_threshold);
+  c.initial_threshold = s.number("initial_threshold", "units of L", c.initial_threshold);
+  c.theta_on = s.number("theta_on", "units of L", c.theta_on);
+  c.theta_off = s.number("theta_off", "units of L", c.theta_off);
+  c.idle_bits_for_start = s.number("idle_bits_for_start", "bits", c.idle_bits_for_start);
+  c.idle_bits_for_end = s.number("idle_bits_for_end", "bits", c.idle_bits_for_end);
+  c.latency_equalizer = s.flag("latency_equalizer").value_or(c.latency_equalizer);
+  c.latency_beta = s.number("latency_beta", "EMA weight per edge", c.latency_beta);
+  c.phase_gain = s.number("phase_gain", "weight of the measured start edge", c.phase_gain);
+  c.period_gain = s.number("period_gain", "EMA weight per character", c.period_gain);
+  c.refine_phase = s.flag("refine_phase").value_or(c.refine_phase);
+  c.parity_correction = s.flag("parity_correction").value_or(c.parity_correction);
+  c.anomaly_weight = s.number("anomaly_weight", "dimensionless", c.anomaly_weight);
+  c.context_beta = s.number("context_beta", "EMA weight per bit", c.context_beta);
+  c.phase_search_bits = s.number("phase_search_bits", "bits", c.phase_search_bits);
+  c.resync_bits = s.number("resync_bits", "bits", c.resync_bits);
+  c.estimation_edges = s.count<std::size_t>("estimation_edges", "edges").value_or(c.estimation_edges);
+  c.estimation_buffer = s.count<std::size_t>("estimation_buffer", "events").value_or(c.estimation_buffer);
+  c.min_bit_rate_hz = s.number("min_bit_rate_hz", "bit/s", c.min_bit_rate_hz);
+  c.max_bit_rate_hz = s.number("max_bit_rate_hz", "bit/s", c.max_bit_rate_hz);
+  c.trace_capacity = s.count<std::size_t>("trace_capacity", "samples").value_or(c.trace_capacity);
+  c.trace_every = s.count<std::size_t>("trace_every", "events").value_or(c.trace_every);
+  c.edge_capacity = s.count<std::size_t>("edge_capacity", "edges").value_or(c.edge_capacity);
+  s.checked([&] { const estimator::OokDecoder probe(c); });
+  s.finish();
+}
+
+estimator::PipelineConfig read_estimator(Section& root, const Scenario& sc) {
+  Section s = root.sub("estimator");
+  estimator::PipelineConfig c;
+  // The receiver sees the scenario's sensor; the sub-stages take the same geometry (the pipeline
+  // overwrites theirs with it, so validating them with it checks what will actually run).
+  c.geometry = Geometry{sc.camera.intrinsics.width_px, sc.camera.intrinsics.height_px};
+  c.filter.geometry = c.geometry;
+  c.acquisition.geometry = c.geometry;
+  // A receiver is told the framing of the link it listens to; the bit rate it estimates (0).
+  if (!sc.transmitters.empty()) c.decoder.framing = sc.transmitters.front().framing;
+  c.packet_us = s.integer("packet_us", "µs").value_or(c.packet_us);
+  c.tracker = s.choice<estimator::TrackerKind>("tracker", {{"gaukf", estimator::TrackerKind::kGaUkf},
+                                                           {"ekf", estimator::TrackerKind::kEkf},
+                                                           {"ukf", estimator::TrackerKind::kUkf}})
+                  .value_or(c.tracker);
+  c.roi_axes = s.number("roi_axes", "semi-major axes", c.roi_axes);
+  c.roi_std = s.number("roi_std", "position standard deviations", c.roi_std);
+  c.region_sigma = s.number("region_sigma", "blob standard deviations", c.region_sigma);
+  c.region_floor_px = s.number("region_floor_px", "px", c.region_floor_px);
+  c.threaded = s.flag("threaded").value_or(c.threaded);
+  c.shared_buffer_items = s.count<std::size_t>("shared_buffer_items", "items").value_or(c.shared_buffer_items);
+  c.drop_when_full = s.flag("drop_when_full").value_or(c.drop_when_full);
+  c.keep_packet_records = s.flag("keep_packet_records").value_or(c.keep_packet_records);
+  read_filter(s, c.filter);
+  read_acquisition(s, c.acquisition);
+  read_blob_ukf<estimator::GaUkf>(s, "gaukf", c.gaukf);
+  read_blob_ukf<estimator::EuclideanUkf>(s, "ukf", c.ukf);
+  read_ekf(s, c.ekf);
+  read_decoder(s, c.decoder);
+  s.checked([&] { c.validate(); });
+  s.finish();
+  return c;
+}
+
 Scenario read_scenario(const YAML::Node& root_node, const Ctx& ctx) {
   Section root(root_node, "", ctx);
   if (!root_node || root_node.IsNull()) fail_at(ctx, YAML::Mark::null_mark(), "<root>", "empty scenario");
@@ -475,6 +772,8 @@ Scenario read_scenario(const YAML::Node& root_node, const Ctx& ctx) {
   }
   s.emulator = pass_through(root, "emulator");
   s.estimator = pass_through(root, "estimator");
+  s.emulator_config = read_emulator(root, s.seed);
+  s.estimator_config = read_estimator(root, s);
   root.checked([&] { validate(s); });
   if (s.render.renderer == RendererKind::kAnalytic && s.background.texture) {
     Section r = root.sub("render");

@@ -21,6 +21,8 @@
 #include "evlink/estimator/framing.hpp"
 #include "evlink/render/camera.hpp"
 #include "evlink/render/scene_instant.hpp"
+#include "evlink/estimator/pipeline.hpp"
+#include "evlink/sim/emulator/config.hpp"
 
 namespace evlink::sim {
 
@@ -171,8 +173,8 @@ struct RenderConfig {
   int max_aperture_samples = 64;
 };
 
-/// A section passed through to another component's Config (emulator, estimator): kept as YAML
-/// text with its origin so that the same loader can map it when that Config exists.
+/// A section as written (emulator, estimator): YAML text with its origin, kept for provenance
+/// (reports, run records). Components use the typed Scenario::emulator_config / estimator_config.
 struct PassThroughSection {
   std::string yaml;                                ///< empty when absent
   std::string file;
@@ -193,6 +195,11 @@ struct Scenario {
   RenderConfig render;
   PassThroughSection emulator;
   PassThroughSection estimator;
+  /// The `emulator:` section mapped onto the emulator's Config (preset, then field overrides;
+  /// pixel.seed derived from `seed` unless given). Filled by the loader.
+  emulator::EmulatorConfig emulator_config = emulator::EmulatorConfig::evk4();
+  /// The `estimator:` section mapped onto the receiver pipeline's Config. Filled by the loader.
+  estimator::PipelineConfig estimator_config{};
 };
 void validate(const Scenario& scenario);
 

@@ -7,6 +7,12 @@
 // Config validate() functions; referenced files (message_file, texture.file) must exist. Nothing
 // is returned for an invalid scenario.
 //
+// The `emulator:` section maps onto emulator::EmulatorConfig (preset first, then field overrides;
+// pixel.seed derived from the scenario seed unless given) and `estimator:` onto
+// estimator::PipelineConfig (geometry from the camera, decoder framing from the first
+// transmitter, bit rate estimated unless given); each stage's Config is validated by
+// constructing that stage, and its ConfigError is reported at the key it names.
+//
 // Overrides (--set key=value, sweeps): key is a dotted path; aliases:
 //   transmitters.N.x   transmitter N;            transmitter.x  every transmitter;
 //   motion.x → transmitter.motion.x;  led → transmitter.led;  bit_rate_hz → transmitter.bit_rate_hz;
