@@ -75,5 +75,9 @@ check "its events are an EVT3 file" 0 "$evlink" info --json "$tmp/video.raw"
 grep -q '"width":320' "$tmp/out" || { echo "FAIL emulated geometry"; cat "$tmp/out"; fail=1; }
 check "frames need a rate" 1 "$evlink" emulate --frames "$tmp/frames" -o "$tmp/nofps.raw" -q
 [ ! -e "$tmp/nofps.raw" ] && [ ! -e "$tmp/nofps.raw.partial" ] || { echo "FAIL partial output left behind"; fail=1; }
+# Looking at a run: one PNG per 4 ms packet of the span.
+check "view frames" 0 "$evlink" view "$src/scenarios/ci_moving.yaml" -o "$tmp/view" --to-ms 40 --crop 96 --scale 2
+[ "$(ls "$tmp/view"/frame_*.png 2>/dev/null | wc -l)" -eq 10 ] || { echo "FAIL expected 10 view frames"; ls "$tmp/view"; fail=1; }
+check "view rejects a bad span" 1 "$evlink" view "$src/scenarios/ci_moving.yaml" -o "$tmp/view2" --from-ms 30 --to-ms 10
 check "a missing video" 1 "$evlink" emulate --video "$tmp/none.mp4" -o "$tmp/v.raw" -q
 exit $fail
