@@ -56,4 +56,23 @@ if [ -f "$shared/wang2022/504hz_100m.csv.gz" ]; then
         --message "$shared/wang2022/message.txt" "$shared/wang2022/504hz_100m.csv.gz"
   grep -q '"character_accuracy":1' "$tmp/out" || { echo "FAIL 504 Hz beacon not decoded exactly"; cat "$tmp/out" | head -c 600; fail=1; }
 fi
+if "$evlink" simulate --help > /dev/null 2>&1; then
+  check "simulate the CI scenario to EVT3" 0 "$evlink" simulate -q "$src/scenarios/ci_small.yaml" -o "$tmp/sim.raw" \
+        --truth "$tmp/truth"
+  check "info on the simulated file" 0 "$evlink" info --json "$tmp/sim.raw"
+  grep -q '"events":[1-9]' "$tmp/out" || { echo "FAIL simulated file has no events"; fail=1; }
+  [ -s "$tmp/truth/truth.csv" ] && [ -s "$tmp/truth/truth.json" ] || { echo "FAIL no ground truth written"; fail=1; }
+  check "simulate is deterministic for a seed" 0 "$evlink" simulate -q "$src/scenarios/ci_small.yaml" -o "$tmp/sim2.raw"
+  cmp -s "$tmp/sim.raw" "$tmp/sim2.raw" || { echo "FAIL same seed gave different events"; fail=1; }
+  check "simulate with another seed" 0 "$evlink" simulate -q --seed 8 "$src/scenarios/ci_small.yaml" -o "$tmp/sim3.raw"
+  cmp -s "$tmp/sim.raw" "$tmp/sim3.raw" && { echo "FAIL --seed changed nothing"; fail=1; }
+  check "simulate --duration-us" 0 "$evlink" simulate --duration-us 5000 "$src/scenarios/ci_small.yaml" \
+        -o "$tmp/short.csv"
+  grep -q "0.005 s simulated" "$tmp/out" || { echo "FAIL --duration-us not applied"; cat "$tmp/out"; fail=1; }
+  check "simulate rejects a bad --set" 1 "$evlink" simulate "$src/scenarios/ci_small.yaml" -o "$tmp/badset.raw" \
+        --set motion.no_such_key=1
+  [ ! -e "$tmp/badset.raw" ] || { echo "FAIL output written for a bad scenario"; fail=1; }
+  check "simulate into a missing directory" 1 "$evlink" simulate "$src/scenarios/ci_small.yaml" -o "$tmp/nodir/x.raw"
+  [ ! -e "$tmp/nodir" ] || { echo "FAIL partial output left behind"; fail=1; }
+fi
 exit $fail

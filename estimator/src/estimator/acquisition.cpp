@@ -31,6 +31,17 @@ const Acquisition::Config& validated(const Acquisition::Config& c) {
   require(c.max_window_events >= 1 && c.max_window_events <= kMaxWindowEvents, "max_window_events",
           "must be in [1, 2^28] (events)");
   require(c.max_candidates >= 1, "max_candidates", "must be at least 1 (candidates)");
+  require(c.dense_window_us >= 1 && c.dense_window_us <= c.window_us, "dense_window_us",
+          "must be in [1, window_us] (µs)");
+  require(c.dense_min_events >= 1, "dense_min_events", "must be at least 1 (events)");
+  require(std::isfinite(c.dense_min_contrast) && c.dense_min_contrast >= 1.0, "dense_min_contrast",
+          "must be finite and >= 1 (ratio)");
+  require(c.burst_bin_us >= 1 && c.burst_bin_us <= c.dense_window_us, "burst_bin_us",
+          "must be in [1, dense_window_us] (µs)");
+  require(std::isfinite(c.dense_max_radius_px) && c.dense_max_radius_px > 0.0, "dense_max_radius_px",
+          "must be finite and > 0 (px)");
+  require(std::isfinite(c.dense_min_dispersion) && c.dense_min_dispersion >= 0.0, "dense_min_dispersion",
+          "must be finite and >= 0 (dimensionless)");
   return c;
 }
 
@@ -49,6 +60,9 @@ Acquisition::Acquisition(const Config& config)
   component_.reserve(cells);
   found_.reserve(cells);
   candidates_.reserve(config_.max_candidates);
+  dense_count_.assign(cells, 0);
+  dense_touched_.reserve(cells);
+  burst_bins_.assign(static_cast<std::size_t>(config_.dense_window_us / config_.burst_bin_us + 1), 0);
 }
 
 void Acquisition::accept(EventSpan packet) {
@@ -218,8 +232,119 @@ std::optional<Detection> Acquisition::detect() {
   const std::size_t keep = std::min(found_.size(), config_.max_candidates);
   std::partial_sort(found_.begin(), found_.begin() + static_cast<std::ptrdiff_t>(keep), found_.end(), better);
   candidates_.assign(found_.begin(), found_.begin() + static_cast<std::ptrdiff_t>(keep));
+  if (candidates_.empty() && config_.dense_fallback) {
+    if (const std::optional<Detection> d = detect_dense()) candidates_.push_back(*d);
+  }
   if (candidates_.empty()) return std::nullopt;
   return candidates_.front();
+}
+
+std::optional<Detection> Acquisition::detect_dense() {
+  if (window_.empty()) return std::nullopt;
+  const TimeUs t_now = window_.back().t;
+  const TimeUs t_from = t_now - config_.dense_window_us;  // events with t in (t_from, t_now]
+  std::size_t first = window_.size();
+  while (first > 0 && window_[first - 1].t > t_from) --first;
+  const std::size_t n_recent = window_.size() - first;
+  if (n_recent < config_.dense_min_events) return std::nullopt;
+
+  dense_touched_.clear();
+  for (std::size_t i = first; i < window_.size(); ++i) {
+    const std::uint32_t c = grid_.cell_of(window_[i].x, window_[i].y);
+    if (dense_count_[c]++ == 0) dense_touched_.push_back(c);
+  }
+  const auto offsets = grid_.neighbour_offsets();  // pad 1: the 3×3 block, itself first
+  std::uint32_t best_cell = 0;
+  std::uint64_t best = 0;
+  for (const std::uint32_t c : dense_touched_) {
+    std::uint64_t sum = 0;
+    for (const std::int32_t off : offsets) {
+      sum += dense_count_[static_cast<std::uint32_t>(static_cast<std::int64_t>(c) + off)];
+    }
+    if (sum > best) {
+      best = sum;
+      best_cell = c;
+    }
+  }
+  for (const std::uint32_t c : dense_touched_) dense_count_[c] = 0;
+
+  const double real_cells = static_cast<double>(grid_.cols()) * grid_.rows();
+  const double mean_block = static_cast<double>(n_recent) * 9.0 / real_cells;
+  if (best < config_.dense_min_events || static_cast<double>(best) < config_.dense_min_contrast * mean_block) {
+    return std::nullopt;
+  }
+
+  // The block's events: bin counts, polarity balance and centroids of the first / last quarter.
+  const int cell = grid_.cell_px();
+  const int x0 = (grid_.col_of(best_cell) - 1) * cell;
+  const int y0 = (grid_.row_of(best_cell) - 1) * cell;
+  const int x1 = x0 + 3 * cell;
+  const int y1 = y0 + 3 * cell;
+  std::fill(burst_bins_.begin(), burst_bins_.end(), 0);
+  const TimeUs quarter = std::max<TimeUs>(1, config_.dense_window_us / 4);
+  std::uint64_t on = 0, total = 0;
+  double n_early = 0, ex = 0, ey = 0;
+  double n_late = 0, lx = 0, ly = 0, lxx = 0, lyy = 0;
+  double t_early = 0, t_late = 0;
+  for (std::size_t i = first; i < window_.size(); ++i) {
+    const WindowEntry& w = window_[i];
+    if (w.x < x0 || w.x >= x1 || w.y < y0 || w.y >= y1) continue;
+    ++total;
+    if ((w.flags & kOn) != 0) ++on;
+    const auto bin = static_cast<std::size_t>((w.t - t_from - 1) / config_.burst_bin_us);
+    ++burst_bins_[std::min(bin, burst_bins_.size() - 1)];
+    const double t = static_cast<double>(w.t - t_from);
+    if (w.t <= t_from + quarter && (w.flags & kOn) != 0) {
+      n_early += 1;
+      ex += w.x;
+      ey += w.y;
+      t_early += t;
+    }
+    if (w.t > t_now - quarter && (w.flags & kOn) != 0) {
+      n_late += 1;
+      lx += w.x;
+      ly += w.y;
+      lxx += static_cast<double>(w.x) * w.x;
+      lyy += static_cast<double>(w.y) * w.y;
+      t_late += t;
+    }
+  }
+  if (total < config_.dense_min_events || n_late < 8) return std::nullopt;
+  // The series covers only the span the window really holds (a young window is shorter).
+  const TimeUs span = std::min<TimeUs>(config_.dense_window_us, t_now - window_.front().t + 1);
+  const std::size_t bins = std::max<std::size_t>(
+      2, std::min(burst_bins_.size(), static_cast<std::size_t>(span / config_.burst_bin_us)));
+  double mean = 0, m2 = 0;
+  for (std::size_t b = burst_bins_.size() - bins; b < burst_bins_.size(); ++b) {
+    mean += burst_bins_[b];
+    m2 += static_cast<double>(burst_bins_[b]) * burst_bins_[b];
+  }
+  mean /= static_cast<double>(bins);
+  const double var = std::max(0.0, m2 / static_cast<double>(bins) - mean * mean);
+  const double dispersion = mean > 0 ? var / mean : 0.0;
+  const std::uint64_t off = total - on;
+  const double balance = 0.5 + static_cast<double>(std::min(on, off)) / static_cast<double>(total);
+  if (dispersion * balance < config_.dense_min_dispersion) return std::nullopt;
+
+  Detection d;
+  d.dense = true;
+  d.x = lx / n_late;
+  d.y = ly / n_late;
+  const double v = std::max(0.0, lxx / n_late - d.x * d.x) + std::max(0.0, lyy / n_late - d.y * d.y);
+  d.radius_px = std::max(0.5, std::sqrt(2.0 * v));
+  if (d.radius_px > config_.dense_max_radius_px) return std::nullopt;  // an edge or a bar, not an LED
+  if (n_early >= 8) {
+    const double dt_s = (t_late / n_late - t_early / n_early) * 1e-6;
+    if (dt_s > 0) {
+      d.vx = (d.x - ex / n_early) / dt_s;
+      d.vy = (d.y - ey / n_early) / dt_s;
+    }
+  }
+  d.score = dispersion * balance;
+  d.on_off_ratio =
+      off == 0 ? std::numeric_limits<double>::infinity() : static_cast<double>(on) / static_cast<double>(off);
+  d.events = static_cast<std::uint32_t>(std::min<std::uint64_t>(total, std::numeric_limits<std::uint32_t>::max()));
+  return d;
 }
 
 void Acquisition::reset() {

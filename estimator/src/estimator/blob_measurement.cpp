@@ -44,6 +44,9 @@ BlobMomentEstimator::BlobMomentEstimator(const Config& config) : config_(config)
           "temporal_decay_per_s", "must be finite and >= 0 (1/s)");
   require(std::isfinite(config.variance_floor_px2) && config.variance_floor_px2 > 0.0,
           "variance_floor_px2", "must be finite and > 0 (px^2)");
+  require(std::isfinite(config.off_event_weight) && config.off_event_weight >= 0.0 &&
+              config.off_event_weight <= 1.0,
+          "off_event_weight", "must be in [0, 1] (relative weight)");
   require(config.min_events >= 2, "min_events", "must be >= 2 (events)");
   require(std::isfinite(config.min_effective_count) && config.min_effective_count >= 1.0,
           "min_effective_count", "must be finite and >= 1 (events)");
@@ -80,6 +83,7 @@ struct PassGate {
   double vx_per_us = 0, vy_per_us = 0;
   double g00 = 0, g01 = 0, g11 = 0;
   double chi2 = std::numeric_limits<double>::infinity();
+  double off_weight = 1.0;  // factor on the weight of OFF events
 };
 
 // One pass, newest first (so that a very long packet can stop at negligible weights), over
@@ -96,6 +100,7 @@ bool accumulate(EventSpan events, TimeUs t_end, double ox, double oy, const Blob
   const double g01 = gate.g01;
   const double g11 = gate.g11;
   const double chi2 = gate.chi2;
+  const double off_weight = gate.off_weight;
   const double* lo = decay.fine.data();
   const double* hi = decay.coarse.data();
   constexpr auto kSpan = static_cast<std::uint64_t>(BlobMomentEstimator::kDecayTableSpan);
@@ -120,6 +125,10 @@ bool accumulate(EventSpan events, TimeUs t_end, double ox, double oy, const Blob
     } else {
       w = std::exp(-decay.beta_per_us * static_cast<double>(age_i));
       if (w < kNegligibleWeight) break;
+    }
+    if (e.p == 0) {
+      w *= off_weight;
+      if (w == 0.0) continue;  // OFF events ignored: neither used nor rejected
     }
     ++seen;
     const double age_us = static_cast<double>(age_i);
@@ -177,6 +186,7 @@ BlobMeasurement BlobMomentEstimator::measure(EventSpan events, TimeUs t_end, con
   const double ox = gate != nullptr ? gate->centre_px.x() : static_cast<double>(events.back().x);
   const double oy = gate != nullptr ? gate->centre_px.y() : static_cast<double>(events.back().y);
   PassGate first;
+  first.off_weight = config_.off_event_weight;
   if (gate != nullptr) {
     first.vx_per_us = gate->velocity_px_per_s.x() * 1e-6;
     first.vy_per_us = gate->velocity_px_per_s.y() * 1e-6;
@@ -215,6 +225,7 @@ BlobMeasurement BlobMomentEstimator::measure(EventSpan events, TimeUs t_end, con
     const Eigen::Matrix2d info = ct.ldlt().solve(Eigen::Matrix2d::Identity());
     const double tbar_age_us = sums.swage / sums.sw;
     PassGate second;
+    second.off_weight = config_.off_event_weight;
     second.vx_per_us = first.vx_per_us;
     second.vy_per_us = first.vy_per_us;
     second.g00 = info(0, 0);

@@ -121,6 +121,14 @@ void OokDecoder::reset() {
   for (auto& b : bins_) b = {0, 0};
   bin_head_ = -1;
   edges_.clear();
+  unverified_ = false;
+  verified_ = 0;
+  hunts_ = 0;
+  bad_run_ = 0;
+  // Centred mode serves the tracked pipeline, which joins a transmission wherever acquisition
+  // found the LED: its first falling edge, not only a first edge that falls, may start a message.
+  restart_ = config_.centred_thresholds;
+  skip_run_ = config_.centred_thresholds;
   mode_ = Mode::kSearch;
   phase_us_ = 0.0;
   last_phase_us_ = -1.0;
@@ -193,13 +201,31 @@ void OokDecoder::process_event(TimeUs t, int sigma) {
     if (bin_origin_us_ > static_cast<double>(t) || bin_head_ < 0) bin_origin_us_ = static_cast<double>(t);
   } else if (t > t_last_) {
     const TimeUs dt = t - t_last_;
+    const double before_decay = level_;
     level_ *= dt < static_cast<TimeUs>(kDecayTable) ? decay_[static_cast<std::size_t>(dt)]
                                                      : std::exp(-alpha_per_us_ * static_cast<double>(dt));
+    // L(t) is continuous between events: a threshold it crossed while decaying is an edge at the
+    // crossing time, not at this event (which may well be the first event of the next run).
+    if (config_.centred_thresholds) decay_crossing(t_last_, before_decay, level_);
   } else {
     t = t_last_;  // out-of-order timestamps count as simultaneous with the previous event
   }
   t_last_ = t;
   level_ += config_.contrast * sigma;
+  if (config_.centred_thresholds && config_.adaptive_thresholds && state_ != 0 && !edges_.empty() &&
+      static_cast<double>(t - edges_.back().t) > config_.idle_bits_for_end * period_us_) {
+    // No edge for longer than any message allows: the learnt extrema no longer describe the
+    // signal (e.g. the burst of a transmitter appearing in the region set A+ far above its
+    // steady swing). Start learning them again.
+    peak_on_ = peak_off_ = 0.0;
+    n_peak_on_ = n_peak_off_ = 0;
+    theta_on_ = config_.initial_threshold;
+    theta_off_ = -config_.initial_threshold;
+    run_extreme_ = level_;
+    restart_ = true;
+    skip_run_ = true;
+    provisional_off_threshold();
+  }
 
   // Event counts per bin (oldest bins are recycled as time advances).
   const auto bin = static_cast<std::int64_t>(std::floor((static_cast<double>(t) - bin_origin_us_) * bins_per_us_));
@@ -221,29 +247,10 @@ void OokDecoder::process_event(TimeUs t, int sigma) {
     flip = 1;
   }
   if (flip != 0) {
-    if (config_.adaptive_thresholds && state_ != 0) {
-      const double b = config_.peak_ema_beta;
-      if (state_ > 0) {
-        ++n_peak_on_;
-        const double w = std::max(b, 1.0 / static_cast<double>(n_peak_on_));
-        peak_on_ += w * (run_extreme_ - peak_on_);
-        theta_on_ = std::max(config_.kappa * peak_on_, config_.min_threshold);
-      } else {
-        ++n_peak_off_;
-        const double w = std::max(b, 1.0 / static_cast<double>(n_peak_off_));
-        peak_off_ += w * (run_extreme_ - peak_off_);
-        theta_off_ = std::min(config_.kappa * peak_off_, -config_.min_threshold);
-      }
-    }
-    const int before = state_;
-    state_ = flip;
-    run_extreme_ = level_;
-    ++stats_.edges;
-    const Edge e{t, static_cast<std::int8_t>(flip)};
-    edges_.push_back(e);
-    if (before != 0 || flip < 0) on_edge(e);
+    schmitt_flip(t, flip);
   } else if ((state_ > 0 && level_ > run_extreme_) || (state_ < 0 && level_ < run_extreme_)) {
     run_extreme_ = level_;
+    provisional_off_threshold();
   }
 
   if (config_.trace_capacity > 0 || trace_cb_) {
@@ -256,8 +263,94 @@ void OokDecoder::process_event(TimeUs t, int sigma) {
   }
 }
 
+void OokDecoder::provisional_off_threshold() noexcept {
+  if (!config_.centred_thresholds || !config_.adaptive_thresholds || state_ == 0) return;
+  // The run in progress swings further than the learnt mean extremum (or no extremum is known
+  // yet, after the start or a re-learn): centre the opposite threshold on this run's extremum
+  // now, not only at the next flip, or a signal whose swing grew past the thresholds (L from a
+  // freshly joined stream, a brighter LED) never flips back. An unknown off level is taken as 0:
+  // an LED that is off sends no events and L decays to 0.
+  const double a_on = n_peak_on_ > 0 ? peak_on_ : 0.0;
+  const double a_off = n_peak_off_ > 0 ? peak_off_ : 0.0;
+  if (state_ > 0 && (n_peak_on_ == 0 || run_extreme_ > a_on)) {
+    const double mid = 0.5 * (run_extreme_ + a_off);
+    theta_off_ = mid - std::max(0.5 * (run_extreme_ - a_off) * config_.kappa, config_.min_threshold);
+  } else if (state_ < 0 && n_peak_off_ > 0 && run_extreme_ < a_off) {
+    const double mid = 0.5 * (a_on + run_extreme_);
+    theta_on_ = mid + std::max(0.5 * (a_on - run_extreme_) * config_.kappa, config_.min_threshold);
+  }
+}
+
+void OokDecoder::decay_crossing(TimeUs t_from, double from, double to) {
+  // Pure decay moves L monotonically towards 0, so only a threshold of the same sign as L can be
+  // crossed: a falling edge when θ_off > 0, a rising one when θ_on < 0 (centred thresholds only).
+  int flip = 0;
+  double threshold = 0.0;
+  if (state_ > 0 && theta_off_ > 0.0 && from >= theta_off_ && to < theta_off_) {
+    flip = -1;
+    threshold = theta_off_;
+  } else if (state_ < 0 && theta_on_ < 0.0 && from <= theta_on_ && to > theta_on_) {
+    flip = 1;
+    threshold = theta_on_;
+  }
+  if (state_ < 0 && to < run_extreme_) run_extreme_ = to;  // the off run's minimum lies just before this event
+  if (flip == 0) return;
+  // from·exp(−α τ) = threshold  ⇒  τ = ln(from / threshold) / α.
+  const double tau = std::log(from / threshold) / alpha_per_us_;
+  const TimeUs tc = t_from + static_cast<TimeUs>(std::ceil(std::max(0.0, tau)));
+  schmitt_flip(tc, flip);
+  run_extreme_ = to;
+}
+
+void OokDecoder::schmitt_flip(TimeUs t, int flip) {
+  // Centred mode: the first run after the stream start or a re-learn is not learnt from; it
+  // usually holds the burst of a transmitter appearing in the region, far above its steady swing.
+  const bool learn_run = !(config_.centred_thresholds && skip_run_);
+  if (state_ != 0) skip_run_ = false;
+  if (config_.adaptive_thresholds && state_ != 0 && learn_run) {
+    const double b = config_.peak_ema_beta;
+    if (state_ > 0) {
+      ++n_peak_on_;
+      const double w = std::max(b, 1.0 / static_cast<double>(n_peak_on_));
+      peak_on_ += w * (run_extreme_ - peak_on_);
+    } else {
+      ++n_peak_off_;
+      const double w = std::max(b, 1.0 / static_cast<double>(n_peak_off_));
+      peak_off_ += w * (run_extreme_ - peak_off_);
+    }
+    if (config_.centred_thresholds && n_peak_on_ > 0 && n_peak_off_ > 0) {
+      // Hysteresis around the middle of the two mean extrema: an LED whose pixels answer mostly
+      // with ON events (emulated EVK4 at 5–10 kHz: OFF bursts are rare) swings L between ≈ 0 and
+      // A+, where thresholds symmetric about 0 never see the falling edge.
+      const double mid = 0.5 * (peak_on_ + peak_off_);
+      const double half = std::max(0.5 * (peak_on_ - peak_off_) * config_.kappa, config_.min_threshold);
+      theta_on_ = mid + half;
+      theta_off_ = mid - half;
+    } else if (state_ > 0) {
+      theta_on_ = std::max(config_.kappa * peak_on_, config_.min_threshold);
+    } else {
+      theta_off_ = std::min(config_.kappa * peak_off_, -config_.min_threshold);
+    }
+  }
+  const int before = state_;
+  state_ = flip;
+  run_extreme_ = level_;
+  ++stats_.edges;
+  const Edge e{t, static_cast<std::int8_t>(flip)};
+  edges_.push_back(e);
+  if (before != 0 || flip < 0) on_edge(e);
+}
+
 void OokDecoder::flush(TimeUs now) {
   if (estimating_) return;
+  if (config_.centred_thresholds && have_event_ && now > t_last_) {
+    // A silent stretch can end a run: L has decayed meanwhile (level_ itself stays at t_last_).
+    const TimeUs dt = now - t_last_;
+    const double decayed = level_ * (dt < static_cast<TimeUs>(kDecayTable)
+                                         ? decay_[static_cast<std::size_t>(dt)]
+                                         : std::exp(-alpha_per_us_ * static_cast<double>(dt)));
+    decay_crossing(t_last_, level_, decayed);
+  }
   if (now >= deadline_) run_deadlines(now);
 }
 
@@ -344,12 +437,20 @@ void OokDecoder::on_edge(const Edge& e) {
   // Length of the high run that this falling edge ends. The first edge of the stream, from the
   // unknown state, counts as the end of an idle line (a UART that powers up on an idle line):
   // a stream that starts inside a message then yields its remaining characters.
-  const bool first_edge = edges_.size() == 1;
+  // Likewise the first falling edge after the thresholds were re-learnt (centred mode).
+  const bool joined = restart_;
+  const bool first_edge = edges_.size() == 1 || joined;
+  restart_ = false;
   const double high_bits =
       first_edge ? std::numeric_limits<double>::infinity()
                  : static_cast<double>(e.t - edges_[edges_.size() - 2].t) / period_us_;
   const bool new_message = high_bits > config_.idle_bits_for_start;
   if (mode_ == Mode::kSearch && !new_message) return;
+  // A start found only because the stream (or the thresholds) began here is a guess until
+  // kFramesToVerify frames in a row pass their checks (centred mode; see decode_current_char()).
+  unverified_ = joined && config_.centred_thresholds;
+  verified_ = 0;
+  hunts_ = 0;
   start_message_at(e, high_bits, new_message);
 }
 
@@ -615,26 +716,70 @@ void OokDecoder::decode_current_char() {
     ch.soft[u] = static_cast<float>(f.soft[u]);
   }
   ch.confidence = static_cast<float>(conf);
-  next_first_ = false;
-  acquire_ = false;
-  ++stats_.chars;
-  stats_.bits += static_cast<std::uint64_t>(frame_bits_);
-  if (!ch.start_ok) ++stats_.start_errors;
-  if (!ch.parity_ok) ++stats_.parity_errors;
-  if (!ch.stop_ok) ++stats_.stop_errors;
-  if (ch.corrected) ++stats_.corrected;
-  learn(f);
-  if (ch.start_ok && (ch.parity_ok || ch.corrected) && ch.stop_ok) {
-    // (a frame that fails its checks tells little about the bit period)
-    if (last_phase_us_ >= 0.0) {
-      const double p = (f.phase - last_phase_us_) / frame_bits_;
-      if (std::abs(p - period_us_) < 0.1 * period_us_) {
-        period_us_ += config_.period_gain * (p - period_us_);
-        period_us_ = std::clamp(period_us_, 0.95 * nominal_period_us_, 1.05 * nominal_period_us_);
-      }
+  // A frame that is only idle line: a short low glitch read as the start bit and then nothing
+  // but high line, which frames as DEL (0x7F). A real DEL holds its start bit low for the whole
+  // bit (soft ≈ −1, or a little above when the falling edge is detected late); a glitch (the LED
+  // leaving the region at the end of a stream, an event burst on an idle line) holds it for less
+  // than half of it. Not a character: not emitted.
+  const bool idle_glitch = ch.value == '\x7F' && f.soft[0] > 0.0;
+  const bool clean = ch.start_ok && f.parity_ok && ch.stop_ok && !idle_glitch;
+  if (config_.centred_thresholds && !unverified_) {
+    // Two failed frames in a row while locked: the clock slipped onto a data edge (a bit error
+    // moved a start edge). Treat the lock as a guess again, so that this frame re-frames.
+    bad_run_ = clean ? 0 : bad_run_ + 1;
+    if (bad_run_ >= 2) {
+      unverified_ = true;
+      verified_ = 0;
+      bad_run_ = 0;
     }
   }
-  chars_.push_back(ch);
+  if (unverified_ && !clean) {
+    // Joined mid-stream and this frame fails its checks: the start edge we locked on was a data
+    // edge. Nothing of it is emitted; hunt again from the next falling edge after that start.
+    const double after = f.phase + 0.5 * T;
+    for (std::size_t i = 0; i < edges_.size(); ++i) {
+      if (edges_[i].dir < 0 && static_cast<double>(edges_[i].t) > after) {
+        if (++hunts_ > kMaxHunts) break;
+        // The same message, re-framed: its first emitted character stays the first of it.
+        const bool first = next_first_;
+        start_message_at(edges_[i], std::numeric_limits<double>::infinity(), false);
+        next_first_ = first;
+        return;
+      }
+    }
+    hunts_ = 0;
+    mode_ = Mode::kSearch;
+    restart_ = true;
+    deadline_ = kNever;
+    return;
+  }
+  if (unverified_ && ++verified_ >= kFramesToVerify) unverified_ = false;
+  if (clean) hunts_ = 0;
+  if (idle_glitch) {
+    // Keep the clock logic below (the line is idle now) but emit and learn nothing.
+    acquire_ = false;
+  } else {
+    next_first_ = false;
+    acquire_ = false;
+    ++stats_.chars;
+    stats_.bits += static_cast<std::uint64_t>(frame_bits_);
+    if (!ch.start_ok) ++stats_.start_errors;
+    if (!ch.parity_ok) ++stats_.parity_errors;
+    if (!ch.stop_ok) ++stats_.stop_errors;
+    if (ch.corrected) ++stats_.corrected;
+    learn(f);
+    if (ch.start_ok && (ch.parity_ok || ch.corrected) && ch.stop_ok) {
+      // (a frame that fails its checks tells little about the bit period)
+      if (last_phase_us_ >= 0.0) {
+        const double p = (f.phase - last_phase_us_) / frame_bits_;
+        if (std::abs(p - period_us_) < 0.1 * period_us_) {
+          period_us_ += config_.period_gain * (p - period_us_);
+          period_us_ = std::clamp(period_us_, 0.95 * nominal_period_us_, 1.05 * nominal_period_us_);
+        }
+      }
+    }
+    chars_.push_back(ch);
+  }
   for (int k = 0; k < frame_bits_; ++k) history_ = (history_ << 1U) | f.bits[static_cast<std::size_t>(k)];
   history_ &= 0xFU;
 

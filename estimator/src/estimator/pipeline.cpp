@@ -133,6 +133,7 @@ void Pipeline::process_packet(EventSpan packet, TimeUs t_end) {
   rec.events_in = static_cast<std::uint32_t>(packet.size());
   staged_.clear();
 
+  bool just_acquired = false;
   if (!tracking_) {
     acquisition_.accept(packet);
     if (const std::optional<Detection> det = acquisition_.detect()) {
@@ -140,15 +141,23 @@ void Pipeline::process_packet(EventSpan packet, TimeUs t_end) {
       init.t = t_end;
       init.x = det->x;
       init.y = det->y;
+      init.vx = det->vx;
+      init.vy = det->vy;
       // Detection::radius_px is the radius of a uniform disc; its 1-sigma extent is r / 2.
       init.semi_major = init.semi_minor = std::max(0.5, det->radius_px / 2.0);
       init.position_std = std::max(1.0, det->radius_px / 2.0);
       init.valid = true;
       tracker_->reset(init);
       tracking_ = true;
+      just_acquired = true;
       ++stats_.acquisitions;
     }
-  } else {
+  }
+  // The packet that found the transmitter is tracked too (the track starts at its end, the
+  // events are compared with it moved back to their own times), so that its signal reaches
+  // the decoder: 4 ms are two characters at 5 kbit/s. Not with the per-event EKF, which takes no
+  // event older than its reset.
+  if (tracking_ && (!just_acquired || config_.tracker != TrackerKind::kEkf)) {
     const BlobEstimate pred = tracker_->predict(t_end);
     const double dt_s = static_cast<double>(config_.packet_us) * 1e-6;
     RegionOfInterest roi;

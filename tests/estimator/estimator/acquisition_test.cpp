@@ -8,11 +8,14 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <algorithm>
 #include <optional>
+#include <string>
 #include <random>
 #include <vector>
 
 #include "evlink/core/error.hpp"
+#include "led_trail_generator.hpp"
 #include "testing/blink_generator.hpp"
 
 namespace evlink::estimator {
@@ -403,6 +406,97 @@ TEST(Acquisition, IgnoresOutOfBoundsEvents) {
   EXPECT_EQ(acq.stats().out_of_bounds, 100u);
   EXPECT_EQ(acq.window_events(), 0u);
   EXPECT_FALSE(acq.detect().has_value());
+}
+
+}  // namespace
+}  // namespace evlink::estimator
+
+// ---- dense-burst fallback: LEDs whose pixels do not flicker one by one ----
+
+namespace evlink::estimator {
+namespace {
+
+TEST(Acquisition, FindsAFastLedWhosePixelsDoNotFlickerWithinFivePackets) {
+  // 1 kHz while moving at 10 000 px/s (and slower/faster combinations): a pixel sees the LED for
+  // a fraction of one bit, so only the pooled bursts can show the blinking.
+  int found = 0, trials = 0;
+  double worst_error = 0.0;
+  for (const double bit_rate : {1000.0, 5000.0, 10000.0}) {
+    for (const double speed : {1500.0, 10000.0}) {
+      for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+        testing_led::LedTrailSpec spec;
+        spec.seed = seed * 101 + static_cast<std::uint64_t>(speed + bit_rate);
+        spec.speed_px_s = speed;
+        spec.bit_rate_hz = bit_rate;
+        spec.phase_rad = 0.7 * static_cast<double>(seed);
+        spec.bits = testing_led::message_bits("Shall I compare thee", 1, 2);
+        const std::vector<Event> ev = testing_led::generate_led_trail(spec);
+        Acquisition acq({});
+        std::optional<Detection> det;
+        TimeUs t_det = 0;
+        std::size_t i = 0;
+        for (TimeUs end = kPacketUs; end <= 5 * kPacketUs && !det; end += kPacketUs) {
+          const std::size_t j = static_cast<std::size_t>(
+              std::lower_bound(ev.begin(), ev.end(), end, [](const Event& e, TimeUs t) { return e.t < t; }) -
+              ev.begin());
+          acq.accept(EventSpan(ev.data() + i, j - i));
+          i = j;
+          det = acq.detect();
+          t_det = end;
+        }
+        ++trials;
+        if (!det) continue;
+        double x = 0, y = 0;
+        testing_led::led_position(spec, static_cast<double>(t_det), x, y);
+        const double err = std::hypot(det->x - x, det->y - y);
+        worst_error = std::max(worst_error, err);
+        // Within the tracker's initial gate (the flicker path, which may answer first at low speed
+        // because the OFF trail crosses the ON pixels, has its centroid pulled along the trail).
+        EXPECT_LT(err, 10.0) << "f " << bit_rate << " v " << speed << " seed " << seed;
+        if (!det->dense) {
+          ++found;
+          continue;
+        }
+        // The velocity estimate points along the motion (it seeds the tracker).
+        double xa = 0, ya = 0;
+        testing_led::led_position(spec, static_cast<double>(t_det) - 1000.0, xa, ya);
+        const double along = (det->vx * (x - xa) + det->vy * (y - ya)) / std::hypot(x - xa, y - ya);
+        EXPECT_GT(along, 0.5 * speed) << "f " << bit_rate << " v " << speed << " seed " << seed;
+        ++found;
+      }
+    }
+  }
+  std::printf("[ measured ] emulator-like LED found within 5 packets in %d/%d streams, worst error %.2f px\n", found,
+              trials, worst_error);
+  EXPECT_GE(found, trials - 2);
+}
+
+TEST(Acquisition, DenseFallbackRejectsASteadyDenseStream) {
+  // The same spot, lit all the time: as dense as the LED but without bursts (dispersion ≈ 1).
+  testing_led::LedTrailSpec spec;
+  spec.seed = 17;
+  spec.speed_px_s = 3000;
+  spec.bits.assign(100, 1);  // 20 ms of steady light
+  const std::vector<Event> ev = testing_led::generate_led_trail(spec);
+  Acquisition acq({});
+  int detections = 0;
+  std::size_t i = 0;
+  for (TimeUs end = kPacketUs; end <= 20'000; end += kPacketUs) {
+    const std::size_t j = static_cast<std::size_t>(
+        std::lower_bound(ev.begin(), ev.end(), end, [](const Event& e, TimeUs t) { return e.t < t; }) - ev.begin());
+    acq.accept(EventSpan(ev.data() + i, j - i));
+    i = j;
+    detections += acq.detect() ? 1 : 0;
+  }
+  EXPECT_EQ(detections, 0);
+  Acquisition::Config bad;
+  bad.dense_window_us = 0;
+  try {
+    Acquisition a(bad);
+    ADD_FAILURE() << "dense_window_us = 0 accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("dense_window_us"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -11,11 +11,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <random>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "evlink/core/error.hpp"
+#include "evlink/estimator/framing.hpp"
+#include "evlink/estimator/text_metrics.hpp"
 #include "testing/shared_data.hpp"
 
 namespace evlink::estimator {
@@ -668,6 +671,126 @@ TEST(OokDecoderRealData, Wang3125Hz30mAtLeast98Percent) {
     EXPECT_GE(r.acc.chars, 0.98) << "rate " << rate;
     EXPECT_GE(r.acc.bits, 0.995) << "rate " << rate;
     EXPECT_NEAR(r.bit_rate_hz, 3125.0, 31.25);
+  }
+}
+
+// ---- ON-only signals (emulated EVK4: region events are mostly ON while the LED is lit) ----
+
+// Region-pooled events of a line: ON events at on_rate_hz while high, OFF events at off_rate_hz
+// all the time (the trail behind a moving LED), Poisson, seeded.
+std::vector<PolarityEvent> on_only_stream(const std::vector<std::uint8_t>& bits, double bit_rate_hz,
+                                          double on_rate_hz, double off_rate_hz, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const double t_end = static_cast<double>(bits.size()) * 1e6 / bit_rate_hz;
+  std::vector<PolarityEvent> out;
+  std::exponential_distribution<double> next_on(on_rate_hz * 1e-6);
+  for (double t = next_on(rng); t < t_end; t += next_on(rng)) {
+    if (bits[static_cast<std::size_t>(t * 1e-6 * bit_rate_hz)] != 0) out.push_back({static_cast<TimeUs>(t), 1});
+  }
+  std::exponential_distribution<double> next_off(off_rate_hz * 1e-6);
+  for (double t = next_off(rng); t < t_end; t += next_off(rng)) out.push_back({static_cast<TimeUs>(t), -1});
+  std::stable_sort(out.begin(), out.end(), [](const PolarityEvent& a, const PolarityEvent& b) { return a.t < b.t; });
+  return out;
+}
+
+std::string decode_stream(std::span<const PolarityEvent> ev, double bit_rate_hz, bool centred) {
+  OokDecoder::Config c;
+  c.bit_rate_hz = bit_rate_hz;
+  c.centred_thresholds = centred;
+  OokDecoder d(c);
+  d.accept(ev);
+  d.finish();
+  return d.text();
+}
+
+constexpr std::string_view kOnOnlyText = "The farthest known star ever observed from Earth";
+
+TEST(OokDecoderOnOnly, CentredThresholdsDecodeWhatSymmetricOnesCannot) {
+  // Symmetric thresholds (the paper's) need L < θ_off < 0 for a falling edge, which an ON-only
+  // signal never reaches during a short 0 bit; centred ones sit between the two levels of L.
+  for (const double f : {1000.0, 5000.0, 10000.0}) {
+    const std::vector<std::uint8_t> bits = encode_message(kOnOnlyText, FrameFormat::kUart7E2MsbFirst, 16, 16);
+    const std::vector<PolarityEvent> ev = on_only_stream(bits, f, 60.0 * f, 2.0 * f, 3);
+    const std::string centred = decode_stream(ev, f, true);
+    const std::string paper = decode_stream(ev, f, false);
+    const TextScore sc = score_text(kOnOnlyText, centred);
+    const TextScore sp = score_text(kOnOnlyText, paper);
+    std::printf("[ measured ] ON-only %5.0f bit/s: centred char accuracy %.3f, symmetric %.3f\n", f,
+                sc.character_accuracy, sp.character_accuracy);
+    // (The first character may be lost: the thresholds are still being learnt on the idle line.)
+    EXPECT_GE(sc.character_accuracy, 0.95) << "f " << f << ": '" << centred << "'";
+    EXPECT_LT(sp.character_accuracy, 0.5) << "f " << f;
+  }
+}
+
+TEST(OokDecoderOnOnly, JoinsAStreamMidMessageAndResynchronises) {
+  // A receiver that starts inside a message must not stay locked on a data edge: frames that fail
+  // their checks are dropped and re-framed until two in a row pass.
+  const std::vector<std::uint8_t> one = encode_message(kOnOnlyText, FrameFormat::kUart7E2MsbFirst, 0, 0);
+  std::vector<std::uint8_t> bits;
+  for (int c = 0; c < 3; ++c) bits.insert(bits.end(), one.begin(), one.end());  // back to back
+  bits.insert(bits.end(), 20, 1);
+  const double f = 5000.0;
+  const std::vector<PolarityEvent> all = on_only_stream(bits, f, 300'000, 10'000, 9);
+  std::mt19937_64 rng(21);
+  std::uniform_int_distribution<std::size_t> start_bit(1, one.size() - 1);
+  int good = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto t0 = static_cast<TimeUs>(static_cast<double>(start_bit(rng)) * 1e6 / f);
+    const auto from = std::lower_bound(all.begin(), all.end(), t0,
+                                       [](const PolarityEvent& e, TimeUs t) { return e.t < t; });
+    const std::string text = decode_stream(std::span<const PolarityEvent>(&*from, static_cast<std::size_t>(all.end() - from)), f, true);
+    // The two later copies come through (a few bit errors at this signal-to-noise ratio), not
+    // shifted by a frame locked on a data edge, which would garble every character.
+    const std::string two = std::string(kOnOnlyText) + std::string(kOnOnlyText);
+    const std::string tail = text.size() > two.size() ? text.substr(text.size() - two.size()) : text;
+    if (score_text(two, tail).character_accuracy >= 0.85) {
+      ++good;
+    } else {
+      std::printf("  join at %lld us: '%s'\n", static_cast<long long>(t0), text.c_str());
+    }
+  }
+  std::printf("[ measured ] mid-message joins resynchronised in %d/20\n", good);
+  EXPECT_GE(good, 19);
+}
+
+TEST(OokDecoderFraming, AnIdleGlitchIsNotACharacter) {
+  // A lone short dip of an idle line frames as DEL (start bit, then all ones); it is not a
+  // character, in either threshold mode. A real DEL still decodes.
+  for (const bool centred : {false, true}) {
+    const double f = 2000.0;
+    std::vector<std::uint8_t> bits = encode_message("ok", FrameFormat::kUart7E2MsbFirst, 16, 40);
+    const std::vector<std::uint8_t> del = encode_message("\x7F", FrameFormat::kUart7E2MsbFirst, 0, 40);
+    bits.insert(bits.end(), del.begin(), del.end());
+    // Signal at 8 sub-samples per bit, with a dip of 2/8 bit in the idle line after the DEL.
+    std::vector<std::uint8_t> fine;
+    for (const std::uint8_t b : bits) fine.insert(fine.end(), 8, b);
+    const std::size_t dip = fine.size() - 20 * 8;
+    fine[dip] = fine[dip + 1] = 0;
+    const std::vector<PolarityEvent> ev = centred ? on_only_stream(fine, 8 * f, 200'000, 4'000, 5)
+                                                  : std::vector<PolarityEvent>{};
+    std::string text;
+    if (centred) {
+      text = decode_stream(ev, f, true);
+    } else {
+      // Balanced edges for the paper's thresholds: a burst of ON at each rise, OFF at each fall.
+      std::vector<PolarityEvent> edges;
+      for (std::size_t k = 1; k < fine.size(); ++k) {
+        if (fine[k] == fine[k - 1]) continue;
+        const auto t = static_cast<TimeUs>(static_cast<double>(k) * 1e6 / (8 * f));
+        for (int i = 0; i < 30; ++i) edges.push_back({t + i, static_cast<std::int8_t>(fine[k] != 0 ? 1 : -1)});
+      }
+      text = decode_stream(edges, f, false);
+    }
+    if (centred) {
+      // Known limit: after 40 idle bits the centred thresholds re-learn, and the real DEL that
+      // follows is framed as a join and may be lost; what must hold is that the glitch is not a
+      // character.
+      EXPECT_EQ(text.substr(0, 2), "ok");
+      EXPECT_LE(std::count(text.begin(), text.end(), '\x7F'), 1) << "'" << text << "'";
+    } else {
+      EXPECT_EQ(text, std::string("ok") + '\x7F');
+    }
   }
 }
 

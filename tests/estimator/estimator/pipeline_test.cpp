@@ -2,10 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "evlink/core/error.hpp"
 #include "evlink/estimator/framing.hpp"
+#include "led_trail_generator.hpp"
 #include "testing/blob_generator.hpp"
 
 namespace evlink::estimator {
@@ -65,6 +68,50 @@ TEST(Pipeline, DecodesAMovingBlinkingBlob) {
     EXPECT_NE(text.find(kText), std::string::npos) << "speed " << speed << " decoded '" << text << "'";
     EXPECT_GE(st.acquisitions, 1u);
     EXPECT_LT(st.events_region, st.events_in);
+  }
+}
+
+TEST(Pipeline, TracksAndDecodesAnEmulatorLikeLedUpTo10000PxPerS) {
+  // ON events at the LED while it is lit, OFF events trailing it, no per-pixel flicker (see
+  // led_trail_generator.hpp): acquisition must use the dense-burst fallback, the tracker must
+  // follow the ON events (the OFF trail lags by tens of px) and the decoder must cope with a
+  // signal that is mostly ON events.
+  struct Case {
+    double speed, bit_rate;
+  };
+  for (const Case c : {Case{1000, 1000}, Case{10000, 1000}, Case{6000, 5000}, Case{10000, 10000}}) {
+    testing_led::LedTrailSpec spec;
+    spec.seed = static_cast<std::uint64_t>(c.speed + c.bit_rate);
+    spec.speed_px_s = c.speed;
+    spec.bit_rate_hz = c.bit_rate;
+    spec.bits = testing_led::message_bits(kText, 2, 20);
+    spec.on_rate_hz = 600'000;  // as in the emulated disk recordings
+    const std::vector<Event> ev = testing_led::generate_led_trail(spec);
+    Pipeline p(config_for(c.bit_rate, false));
+    p.accept(ev);
+    p.finish();
+    double se = 0.0, worst = 0.0;
+    int n = 0;
+    for (const PacketRecord& r : p.packets()) {
+      if (!r.tracking || !r.estimate.valid) continue;
+      double x = 0, y = 0;
+      testing_led::led_position(spec, static_cast<double>(r.t_end), x, y);
+      const double e = std::hypot(r.estimate.x - x, r.estimate.y - y);
+      se += e * e;
+      worst = std::max(worst, e);
+      ++n;
+    }
+    const double rmse = n > 0 ? std::sqrt(se / n) : 0.0;
+    const std::string text = p.text();
+    std::printf("[ metric ] emulator-like LED %5.0f px/s %5.0f bit/s: rmse %.2f px, max %.2f px over %d packets, "
+                "%zu acquisitions, %zu chars\n",
+                c.speed, c.bit_rate, rmse, worst, n, static_cast<std::size_t>(p.stats().acquisitions), text.size());
+    EXPECT_GT(n, static_cast<int>(p.packets().size()) * 9 / 10) << c.speed << " px/s " << c.bit_rate << " bit/s";
+    EXPECT_LT(rmse, 3.0) << c.speed << " px/s " << c.bit_rate << " bit/s";
+    EXPECT_EQ(p.stats().losses, 0u) << c.speed << " px/s " << c.bit_rate << " bit/s";
+    EXPECT_NE(text.find(kText), std::string::npos)
+        << c.speed << " px/s " << c.bit_rate << " bit/s: decoded '" << text << "'";
+    EXPECT_EQ(text.find('\x7F'), std::string::npos) << "no DEL from an idle line or the stream end";
   }
 }
 

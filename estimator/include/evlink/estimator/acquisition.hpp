@@ -40,6 +40,22 @@
 // where ON/OFF are the window's events of those pixels. Per event the cost is O(1) (one pixel update,
 // one window push and the eviction of expired events); detect() costs O(flickering cells · cell_px²).
 //
+// Dense-burst fallback (Config::dense_fallback). On an emulated EVK4 at 5–10 kHz the pixels do not
+// follow the blinking one by one (their bandwidth at indoor light is a few hundred Hz): a pixel
+// sees one burst of ON events when the moving LED arrives and one of OFF events when it leaves,
+// so no pixel flickers. Pooled over the blob, though, the events come in bursts in step with the
+// bits (the pixels of the leading edge fire only while the LED is on). So when no flickering
+// candidate is found, detect() takes the events of the last dense_window_us, finds the 3×3-cell
+// block with the most (≥ dense_min_events and ≥ dense_min_contrast × a mean block), bins that
+// block's events in burst_bin_us and requires an index of dispersion (variance / mean of the
+// bin counts) ≥ dense_min_dispersion / balance', balance' = 0.5 + min(ON, OFF) / (ON + OFF): a
+// moving edge or noise is a steady (Poisson or more regular) stream with dispersion ≈ 1, a
+// blinking LED switches between a high rate and none. The position is the centroid of the block's
+// ON events in the last quarter of the window (the LED moves up to 40 px in 4 ms at 10 000 px/s;
+// OFF events trail behind it), whose spread must stay below dense_max_radius_px (the leading edge
+// of a bar is long), and the velocity the displacement between the centroids of the first
+// quarter and the last (ON events both).
+//
 // Use in the pipeline. At start, and whenever the tracker reports its track lost: call reset(), then
 // feed every raw packet (not the ROI-filtered one: there is no ROI yet) to accept() and call detect()
 // after each; once it returns a detection (this needs about window_us of data), initialise the tracker
@@ -68,8 +84,11 @@ struct Detection {
   double score = 0.0;         ///< pixels · ON/OFF balance (pixels); compared with Config::min_score
   double on_off_ratio = 0.0;  ///< ON / OFF events of those pixels in the window (+inf without OFF)
   double fill = 0.0;          ///< pixels / (π·radius_px²): ≈ 1 for a disc, lower for a smeared trail
-  std::uint32_t pixels = 0;   ///< supported flickering pixels
+  std::uint32_t pixels = 0;   ///< supported flickering pixels (dense detections: 0)
   std::uint32_t events = 0;   ///< their events in the window
+  double vx = 0.0;            ///< velocity estimate (px/s; dense detections only, else 0)
+  double vy = 0.0;
+  bool dense = false;         ///< found by the dense-burst fallback, not by per-pixel flicker
 };
 
 /// Counters since construction.
@@ -107,6 +126,19 @@ class Acquisition {
     /// event leaves early (AcquisitionStats::window_overflow).
     std::size_t max_window_events = std::size_t{1} << 19;
     std::size_t max_candidates = 8;  ///< candidates kept by detect() (≥ 1)
+
+    // ---- dense-burst fallback (see the file comment) ----
+    bool dense_fallback = true;         ///< used when no flickering candidate is found
+    TimeUs dense_window_us = 4'000;     ///< recent events it looks at (µs), 1 … window_us
+    std::uint32_t dense_min_events = 150;  ///< events of the densest 3×3-cell block (events, ≥ 1)
+    double dense_min_contrast = 20.0;   ///< that block's events / the mean of a 3×3 block (≥ 1)
+    TimeUs burst_bin_us = 50;           ///< bin of the block's event-count series (µs), 1 … dense_window_us
+    /// Index of dispersion (variance / mean) of that series, times the ON/OFF balance term, a
+    /// candidate needs (≥ 0). Steady streams (a moving edge, noise) give ≈ 1 or less.
+    double dense_min_dispersion = 3.0;
+    /// Largest radius (uniform-disc equivalent of the spread) of the block's recent ON events
+    /// (px, > 0): an LED is compact, the leading edge of a bar or a moving object is not.
+    double dense_max_radius_px = 12.0;
   };
 
   /// Validates config (ConfigError naming the field and unit) and allocates everything: about
@@ -165,6 +197,7 @@ class Acquisition {
   void remove_flickering(std::uint32_t cell) noexcept;
   [[nodiscard]] bool flickers(int x, int y) const noexcept;
   [[nodiscard]] std::optional<Detection> evaluate(std::span<const std::uint32_t> cells);
+  [[nodiscard]] std::optional<Detection> detect_dense();
 
   Config config_;
   CellGrid grid_;
@@ -179,6 +212,9 @@ class Acquisition {
   std::vector<std::uint32_t> component_;
   std::vector<Detection> found_;
   std::vector<Detection> candidates_;
+  std::vector<std::uint32_t> dense_count_;    ///< per cell: recent events (dense fallback)
+  std::vector<std::uint32_t> dense_touched_;  ///< cells with dense_count_ > 0
+  std::vector<std::uint32_t> burst_bins_;     ///< the densest block's event-count series
   std::size_t cells_considered_ = 0;
   std::size_t components_considered_ = 0;
   std::size_t isolated_pixels_ = 0;

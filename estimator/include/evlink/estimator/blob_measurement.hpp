@@ -89,6 +89,11 @@ struct BlobMomentConfig {
   /// the price of ~0.05 px more noise on slow blobs (half the events count).
   double temporal_decay_per_s = 1000.0;
   double variance_floor_px2 = 0.25;      ///< floor on the eigenvalues of C_e (px²)
+  /// Factor on the weight of OFF events, [0, 1]; 1 as in the paper. A moving LED seen by pixels
+  /// of limited bandwidth fires its ON events where it is, and its OFF events along a trail that
+  /// decays behind it for milliseconds (emulated EVK4 at 6000 px/s: ON centroid within 1 px of the
+  /// LED, OFF centroid 39 px behind), so the pipeline measures the centre on ON events.
+  double off_event_weight = 1.0;
   std::size_t min_events = 8;            ///< fewer gated events than this: no measurement
   double min_effective_count = 4.0;      ///< smaller N_eff than this: no measurement
   double trim_chi2 = 11.8;               ///< trimming pass gate on d² under C_e (χ²_2 99.73 %); +inf: off

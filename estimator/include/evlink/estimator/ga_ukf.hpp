@@ -54,7 +54,10 @@
 //
 // Beyond the paper's text (each needed for the tests to pass, each documented where it is made):
 // the centroid time τ̄ in h, the per-event gate and the trimming pass of BlobMomentEstimator, the
-// centre-only packet gate, the axial option with axis relabelling, and the cap on Var(θ).
+// centre-only packet gate, the axial option with axis relabelling, and the cap on Var(θ). Also
+// BlobMomentConfig::off_event_weight (default 1 = the paper's equal weights; the Pipeline uses 0,
+// so that the centre is that of the ON events: on emulated EVK4 data the OFF events of a moving
+// LED trail it by tens of px and pulled the track 20 px behind at 3000 px/s).
 #pragma once
 
 #include <cmath>

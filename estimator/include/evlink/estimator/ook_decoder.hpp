@@ -45,6 +45,16 @@
 // - The first edge of a stream, from the unknown state, counts as the end of an idle line (a
 //   UART powering up on an idle line), so a stream that starts mid-message yields its remaining
 //   characters.
+// - Centred thresholds (Config::centred_thresholds, off by default, on in the Pipeline): the
+//   hysteresis is centred between the two mean run extrema and edges are found where the
+//   continuous L(t) crosses a threshold between events (and at flush ticks). The region events
+//   of a moving LED seen by slow pixels (emulated EVK4, 1–10 kHz) are mostly ON events while it
+//   is lit and almost none while it is off, so L swings between 0 and A+ and the symmetric
+//   thresholds never see a short 0. In this mode a stream may be joined mid-message: the first
+//   falling edge may start a message, but that lock is verified by two clean frames in a row;
+//   failed frames of an unverified lock are dropped and re-framed from the next falling edge.
+// - A frame that is only idle line (a glitch read as a start bit, framing as DEL with the start
+//   bit low for less than half a bit; e.g. at the end of a stream) is not a character.
 // Hot path per event: one exp (skipped for equal timestamps), a few compares and a count-bin
 // increment; no allocation (edges, counts and the trace live in fixed-capacity rings).
 #pragma once
@@ -105,6 +115,12 @@ class OokDecoder {
                                          ///< of L): keeps noise from setting the first state
     double theta_on = 1.5;               ///< fixed upper threshold (units of L), > 0
     double theta_off = -1.0;             ///< fixed lower threshold (units of L), < 0
+    /// Adaptive thresholds centred on the middle of the mean run extrema (A+ + A-)/2 with
+    /// half-width kappa (A+ - A-)/2, and edges found where the continuous L(t) crosses them
+    /// between events. Same as the paper's thresholds for a balanced ON/OFF signal (A- = -A+);
+    /// needed for one that is mostly ON events (see the file comment). Off by default (the public
+    /// recordings decode best with the paper's thresholds); the tracked Pipeline turns it on.
+    bool centred_thresholds = false;
 
     // ---- framing ----
     double idle_bits_for_start = 12.0;   ///< high line longer than this (bits) before a message
@@ -213,6 +229,9 @@ class OokDecoder {
 
   [[nodiscard]] static const Config& validated(const Config& config);
   void process_event(TimeUs t, int sigma);
+  void decay_crossing(TimeUs t_from, double from, double to);
+  void schmitt_flip(TimeUs t, int flip);
+  void provisional_off_threshold() noexcept;
   void start_rate(double period_us, TimeUs t0);
   void estimator_event(TimeUs t, int sigma);
   void finish_estimation(bool final);
@@ -257,6 +276,14 @@ class OokDecoder {
   std::uint64_t n_peak_off_ = 0;
   double theta_on_ = 0.0;
   double theta_off_ = 0.0;
+  bool restart_ = false;  // thresholds were re-learnt: the next falling edge may start a message
+  bool skip_run_ = false;    // centred: do not learn the extrema from the run in progress
+  bool unverified_ = false;  // the current message started on a guessed edge (mid-stream join)
+  int verified_ = 0;         // clean frames in a row since then
+  int hunts_ = 0;            // re-framings since the last clean frame
+  int bad_run_ = 0;          // failed frames in a row while locked
+  static constexpr int kFramesToVerify = 2;
+  static constexpr int kMaxHunts = 64;
 
   // event counts in bins of T/kBinsPerBit (for the count statistics)
   std::array<std::array<std::uint16_t, 2>, kBinCount> bins_{};

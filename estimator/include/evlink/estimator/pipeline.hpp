@@ -5,7 +5,14 @@
 //     → shared SPSC buffer → OokDecoder → text
 //
 // plus Acquisition, which finds the transmitter with no prior and re-initialises the track when
-// the tracker reports it lost (the paper leaves this open).
+// the tracker reports it lost (the paper leaves this open). The packet in which acquisition finds
+// the transmitter is tracked as well (its events reach the decoder; not with the per-event EKF,
+// which takes no event older than its reset).
+//
+// Defaults that differ from the components' own (measured on emulated EVK4 recordings of the
+// paper's disk, docs/estimator_math.md §7): the UKF trackers measure the centre on ON events only
+// (BlobMomentConfig::off_event_weight = 0: OFF events trail a moving LED), and the decoder uses
+// centred thresholds (OokDecoder::Config::centred_thresholds: the region events are mostly ON).
 //
 // Two execution modes with identical output: single-threaded (deterministic, for tests and
 // sweeps) and two threads (tracking in the caller's thread, decoding in a worker) joined by the
@@ -40,16 +47,32 @@ enum class TrackerKind { kGaUkf, kEkf, kUkf };
 [[nodiscard]] TrackerKind parse_tracker_kind(std::string_view name);
 [[nodiscard]] std::string_view tracker_kind_name(TrackerKind kind) noexcept;
 
+/// Decoder defaults of the tracked pipeline: OokDecoder's with centred thresholds, because the
+/// region events of a moving LED are mostly ON events (see ook_decoder.hpp).
+[[nodiscard]] inline OokDecoder::Config tracked_decoder_defaults() {
+  OokDecoder::Config c;
+  c.centred_thresholds = true;
+  return c;
+}
+
+/// UKF defaults of the pipeline: the blob centre is measured on ON events only (see
+/// BlobMomentConfig::off_event_weight: OFF events trail a moving LED).
+[[nodiscard]] inline BlobUkfConfig tracked_ukf_defaults() {
+  BlobUkfConfig c;
+  c.measurement.off_event_weight = 0.0;
+  return c;
+}
+
 struct PipelineConfig {
   Geometry geometry = kEvk4Geometry;
   TimeUs packet_us = 4000;  ///< packet length (µs), 100 µs … 1 s; the paper uses 4 ms
   TrackerKind tracker = TrackerKind::kGaUkf;
-  GaUkf::Config gaukf{};
+  GaUkf::Config gaukf = tracked_ukf_defaults();
   EkfTracker::Config ekf{};
-  EuclideanUkf::Config ukf{};
+  EuclideanUkf::Config ukf = tracked_ukf_defaults();
   GridSpatialFilter::Config filter{};
   Acquisition::Config acquisition{};
-  OokDecoder::Config decoder{};
+  OokDecoder::Config decoder = tracked_decoder_defaults();
   /// Region of interest for the spatial filter: roi_axes × semi-major axis + roi_std × position
   /// std + the distance moved in one packet (px).
   double roi_axes = 4.0;
