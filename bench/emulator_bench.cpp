@@ -7,21 +7,29 @@
 //  bm_hardest_case/*      the paper's hardest case with an analytic LED: 1280×720, LED on a
 //                         spinning disk (circle of diameter 610 px) at 10,000 px/s, 10 kHz square
 //                         wave, evk4 preset with background noise over the whole array.
-//  bm_paper_disk_10k      the same through the scenario layer: scenarios/paper/disk.yaml at
+//  bm_paper_disk_10k/0    the same through the scenario layer: scenarios/paper/disk.yaml at
 //                         10,000 px/s and 10 kbit/s (rendered footprint stencils, 2 µs ramps),
-//                         via sim::SceneSource.
+//                         via sim::SceneSource; /1 with the speed option max_ramp_relaxation = 0.2.
+// Counters: rtf = real-time factor per CPU second (simulated s per CPU s), sim_us the same in µs.
 //
 // Extra mode for the memory check (no Google Benchmark):
 //   emulator_bench --emulator_run_seconds=60    runs the hardest case for 60 simulated seconds and
 //                                               prints wall time, real-time factor and events;
 //                                               measure its RSS with /usr/bin/time -v.
+//   emulator_bench --emulator_run_paper_seconds=60   the same for bm_paper_disk_10k's scenario.
+//   emulator_bench --emulator_digest_seconds=0.5     hashes of the events of the hardest cases and
+//                                               the sparse-vs-dense scene (output regression check).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <filesystem>
 
@@ -93,6 +101,9 @@ void run_chunks(benchmark::State& state, Emulator& emu, evlink::TimeUs chunk_us)
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(events));
   state.counters["sim_us"] = benchmark::Counter(static_cast<double>(sim_us), benchmark::Counter::kIsRate);
+  // Real-time factor per CPU second of the emulator thread (Google Benchmark's rates are per CPU
+  // second): the figure to read on a loaded machine.
+  state.counters["rtf"] = benchmark::Counter(static_cast<double>(sim_us) * 1e-6, benchmark::Counter::kIsRate);
   state.counters["events_per_sim_s"] = static_cast<double>(events) / (static_cast<double>(sim_us) * 1e-6);
 }
 
@@ -133,25 +144,41 @@ evlink::sim::Scenario paper_disk_10k(double duration_us) {
 void bm_paper_disk_10k(benchmark::State& state) {
   const evlink::sim::Scene scene(paper_disk_10k(60e6));
   const evlink::sim::SceneSource src(scene);
-  SparseEmulator emu(EmulatorConfig::evk4(), src);
+  EmulatorConfig cfg = EmulatorConfig::evk4();
+  // arg 1: the documented speed option max_ramp_relaxation = 0.2 (2 µs ramps as steps, ≈ 2 % fewer
+  // signal events); arg 0: exact (the default config)
+  if (state.range(0) != 0) cfg.max_ramp_relaxation = 0.2;
+  SparseEmulator emu(cfg, src);
   run_chunks(state, emu, 100'000);
 }
-BENCHMARK(bm_paper_disk_10k)->Unit(benchmark::kMillisecond);
+BENCHMARK(bm_paper_disk_10k)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
-int run_for(double seconds) {
-  const SyntheticSource src = hardest_scene(1.5);
+struct PaperDiskSource {
+  evlink::sim::Scene scene;
+  evlink::sim::SceneSource source;
+  explicit PaperDiskSource(double duration_us) : scene(paper_disk_10k(duration_us)), source(scene) {}
+};
+const IrradianceSource& as_source(const SyntheticSource& s) { return s; }
+const IrradianceSource& as_source(const PaperDiskSource& s) { return s.source; }
+
+/// Runs one case for `seconds` of simulated time and prints timings and counts (for RSS checks).
+template <class MakeSource>
+int run_for(const char* name, double seconds, MakeSource make_source) {
   const auto t0 = std::chrono::steady_clock::now();
-  SparseEmulator emu(EmulatorConfig::evk4(), src);
+  const auto src = make_source();
+  SparseEmulator emu(EmulatorConfig::evk4(), as_source(*src));
   const auto t1 = std::chrono::steady_clock::now();
+  const std::clock_t c1 = std::clock();
   std::uint64_t events = 0;
   const auto end_us = static_cast<evlink::TimeUs>(seconds * 1e6);
   emu.generate(end_us - end_us % 1000, [&](const OutputWindow& w) { events += w.events.size(); });
   const auto t2 = std::chrono::steady_clock::now();
+  const double cpu_s = static_cast<double>(std::clock() - c1) / CLOCKS_PER_SEC;
   const double build_s = std::chrono::duration<double>(t1 - t0).count();
   const double run_s = std::chrono::duration<double>(t2 - t1).count();
   const EmulatorStats& st = emu.stats();
-  std::printf("hardest case, %.0f s simulated: setup %.2f s, run %.2f s wall, real-time factor %.1f\n", seconds,
-              build_s, run_s, seconds / run_s);
+  std::printf("%s, %.0f s simulated: setup %.2f s, run %.2f s wall / %.2f s CPU, real-time factor %.1f (CPU)\n", name,
+              seconds, build_s, run_s, cpu_s, seconds / cpu_s);
   std::printf("events %llu (%.0f /s): signal %llu, leak %llu, shot %llu, hot %llu; largest window %llu\n",
               static_cast<unsigned long long>(events), static_cast<double>(events) / seconds,
               static_cast<unsigned long long>(st.emitted[0]), static_cast<unsigned long long>(st.emitted[1]),
@@ -160,12 +187,78 @@ int run_for(double seconds) {
   return 0;
 }
 
+/// Hashes of every delivered event (stamp, pixel, polarity, label): one in delivery order and one
+/// of each window's events sorted canonically (insensitive to the order of events that share a µs
+/// stamp), plus the counts, for checking that an optimisation leaves the output unchanged.
+template <class Emulator>
+void print_digest(const char* name, Emulator& emu, evlink::TimeUs end_us) {
+  std::uint64_t ordered = 0x243f6a8885a308d3ULL;
+  std::uint64_t canonical = ordered;
+  std::uint64_t n = 0;
+  std::vector<std::uint64_t> words;
+  emu.generate(end_us, [&](const OutputWindow& w) {
+    words.clear();
+    for (std::size_t i = 0; i < w.events.size(); ++i) {
+      const evlink::Event& e = w.events[i];
+      const std::uint64_t word = (static_cast<std::uint64_t>(e.t) << 24) ^ (static_cast<std::uint64_t>(e.y) << 13) ^
+                                 (static_cast<std::uint64_t>(e.x) << 2) ^ (static_cast<std::uint64_t>(e.p > 0) << 1) ^
+                                 (static_cast<std::uint64_t>(w.kinds[i]) << 60);
+      ordered = mix64(ordered ^ word);
+      words.push_back(word);
+      ++n;
+    }
+    std::sort(words.begin(), words.end());
+    for (std::uint64_t word : words) canonical = mix64(canonical ^ word);
+  });
+  const EmulatorStats& st = emu.stats();
+  std::printf("%-22s %6.3f s: %9llu events (signal %llu, leak %llu, shot %llu, hot %llu; noise blind %llu) "
+              "ordered %016llx canonical %016llx\n",
+              name, static_cast<double>(end_us) * 1e-6, static_cast<unsigned long long>(n),
+              static_cast<unsigned long long>(st.emitted[0]), static_cast<unsigned long long>(st.emitted[1]),
+              static_cast<unsigned long long>(st.emitted[2]), static_cast<unsigned long long>(st.emitted[3]),
+              static_cast<unsigned long long>(st.noise_blind), static_cast<unsigned long long>(ordered),
+              static_cast<unsigned long long>(canonical));
+}
+
+int run_digest(double seconds) {
+  const auto end_us = static_cast<evlink::TimeUs>(seconds * 1e6) / 1000 * 1000;
+  {
+    const SyntheticSource src = hardest_scene(1.5);
+    SparseEmulator emu(EmulatorConfig::evk4(), src);
+    print_digest("hardest_case/15/1", emu, end_us);
+  }
+  {
+    const evlink::sim::Scene scene(paper_disk_10k(60e6));
+    const evlink::sim::SceneSource src(scene);
+    SparseEmulator emu(EmulatorConfig::evk4(), src);
+    print_digest("paper_disk_10k", emu, end_us);
+  }
+  {
+    const SyntheticSource src = crossing_scene();
+    SparseEmulator emu(signal_only(EmulatorConfig::evk4()), src);
+    print_digest("sparse_vs_dense_sparse", emu, end_us);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::string flag = "--emulator_run_seconds=";
+  const std::string digest = "--emulator_digest_seconds=";
+  const std::string paper = "--emulator_run_paper_seconds=";
   for (int i = 1; i < argc; ++i) {
-    if (std::strncmp(argv[i], flag.c_str(), flag.size()) == 0) return run_for(std::atof(argv[i] + flag.size()));
+    if (std::strncmp(argv[i], flag.c_str(), flag.size()) == 0) {
+      const double seconds = std::atof(argv[i] + flag.size());
+      return run_for("hardest case (synthetic)", seconds, [] { return std::make_unique<SyntheticSource>(hardest_scene(1.5)); });
+    }
+    if (std::strncmp(argv[i], paper.c_str(), paper.size()) == 0) {
+      const double seconds = std::atof(argv[i] + paper.size());
+      return run_for("paper disk 10k", seconds, [&] { return std::make_unique<PaperDiskSource>(seconds * 1e6 + 1e6); });
+    }
+    if (std::strncmp(argv[i], digest.c_str(), digest.size()) == 0) {
+      return run_digest(std::atof(argv[i] + digest.size()));
+    }
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

@@ -30,7 +30,7 @@ NoiseField::NoiseField(const PixelConfig& config, Geometry geometry, std::span<c
   }
 }
 
-double NoiseField::build_alias(std::vector<double>& rates, std::vector<AliasCell>& table) {
+double NoiseField::build_alias(std::vector<double>& rates, PixelArray<AliasCell>& table) {
   double total = 0.0;
   for (double r : rates) total += r;
   table.clear();

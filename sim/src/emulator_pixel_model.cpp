@@ -4,7 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <new>
 #include <numbers>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "evlink/sim/emulator/random.hpp"
 
@@ -15,8 +20,23 @@ constexpr double kTwoPiPerUs = 2.0 * std::numbers::pi * 1e-6;  // 2π × (Hz →
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kRootTolUs = 1e-4;  // crossing-time tolerance (0.1 ns; stamps are whole µs)
 
-// 1 − e^{−z} for z ≥ 0: expm1 only where the subtraction would lose digits (it is slower).
-inline double one_minus_exp(double z) noexcept { return z < 0.03 ? -std::expm1(-z) : 1.0 - std::exp(-z); }
+// 1 − e^{−z} for z ≥ 0. Below 0.03, where 1 − exp(−z) would lose digits, the Taylor series to
+// z⁸ in Horner form: the first omitted term is z⁹/9! < 1.8·10⁻¹⁸·z, under half an ulp, so this
+// is as accurate as expm1 (within rounding, ≤ 2 ulp) and several times cheaper; it is what the
+// dim pixels of a dark scene (k·h ≪ 1) evaluate on every step.
+inline double one_minus_exp(double z) noexcept {
+  if (z < 0.03) {
+    double r = 1.0 - z / 8.0;
+    r = 1.0 - z / 7.0 * r;
+    r = 1.0 - z / 6.0 * r;
+    r = 1.0 - z / 5.0 * r;
+    r = 1.0 - z / 4.0 * r;
+    r = 1.0 - z / 3.0 * r;
+    r = 1.0 - z / 2.0 * r;
+    return z * r;
+  }
+  return 1.0 - std::exp(-z);
+}
 
 // The closed-form trajectory on one piece: V(x) = v0 + a·E(x) + s·W(x), with a = u0 − v0,
 // E = 1 − e^{−kx}, W = (kx − E)/k. With k = +inf (no low-pass) V(x) = u0 + s·x.
@@ -84,7 +104,26 @@ double solve_crossing(const Trajectory& tr, double level, double lo, double hi, 
   return b;
 }
 
+constexpr std::size_t kHugePage = std::size_t{2} << 20;
+constexpr std::size_t kHugeFrom = std::size_t{4} << 20;
+
+std::align_val_t pixel_array_alignment(std::size_t bytes) noexcept {
+  return std::align_val_t{bytes >= kHugeFrom ? kHugePage : std::size_t{64}};
+}
+
 }  // namespace
+
+void* allocate_pixel_array(std::size_t bytes) {
+  void* p = ::operator new(bytes, pixel_array_alignment(bytes));
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  // Before the first touch, so that the pages are faulted in huge where the system allows it
+  // (THP "madvise" mode); a refusal only costs speed.
+  if (bytes >= kHugeFrom) (void)::madvise(p, bytes, MADV_HUGEPAGE);
+#endif
+  return p;
+}
+
+void free_pixel_array(void* p, std::size_t bytes) noexcept { ::operator delete(p, pixel_array_alignment(bytes)); }
 
 PixelModel::PixelModel(const EmulatorConfig& config, Geometry geometry)
     : pixel_(config.pixel),
@@ -163,9 +202,9 @@ double PixelModel::threshold_off(std::uint32_t index) const noexcept {
 
 void PixelModel::init(PixelState& s, std::uint32_t index, double bg_lux, double t_us) const noexcept {
   s = PixelState{};
-  s.bg_lux = static_cast<float>(bg_lux);
-  s.u_bg = log_intensity(static_cast<double>(s.bg_lux));
-  s.k_bg = static_cast<float>(pixel_.lowpass ? rate(static_cast<double>(s.bg_lux)) : 0.0);
+  const auto bg = static_cast<double>(static_cast<float>(bg_lux));  // the emulators keep B as float
+  s.u_bg = log_intensity(bg);
+  s.k_bg = static_cast<float>(pixel_.lowpass ? rate(bg) : 0.0);
   s.theta_on = static_cast<float>(threshold_on(index));
   s.theta_off = static_cast<float>(threshold_off(index));
   s.v = s.u_bg;
@@ -279,22 +318,27 @@ void PixelModel::integrate_piece(PixelState& s, std::uint32_t index, const Piece
 }
 
 void PixelModel::step(PixelState& s, std::uint32_t index, double t1, double i0, double i1, RawEventBuffer& out) const {
+  if (t1 <= s.t) return;
+  const double u0 = log_intensity(i0);
+  const double u1 = (i1 == i0) ? u0 : log_intensity(i1);
+  step_with_log(s, index, t1, i0, i1, u0, u1, out);
+}
+
+void PixelModel::step_with_log(PixelState& s, std::uint32_t index, double t1, double i0, double i1, double u0,
+                               double u1, RawEventBuffer& out) const {
   const double t0 = s.t;
   if (t1 <= t0) return;
   // A reset computed for a free pixel no longer holds once its input changes.
   if (s.t < s.t_blind) s.reset_pending = true;
   const double j0 = i0 + pixel_.dark_lux;
   const double j1 = i1 + pixel_.dark_lux;
-  const double u0 = std::log(j0);
-  const double u1 = (j1 == j0) ? u0 : std::log(j1);
   const double du = u1 - u0;
-  const double k_mean = mean_rate(j0, j1);
   int n = 1;
   if (std::abs(du) > max_log_step_) {
     n = std::min(max_pieces_, static_cast<int>(std::ceil(std::abs(du) / max_log_step_)));
   }
   if (n == 1) {
-    integrate_piece(s, index, Piece{t0, t1, u0, u1, k_mean}, out);
+    integrate_piece(s, index, Piece{t0, t1, u0, u1, mean_rate(j0, j1)}, out);
     return;
   }
   // Nodes uniform in u (geometric in J); J is linear in t, which places them in time.
@@ -317,6 +361,10 @@ void PixelModel::step(PixelState& s, std::uint32_t index, double t1, double i0, 
 double PixelModel::free_value(const PixelState& s, double t) const noexcept {
   if (!pixel_.lowpass) return s.u_bg;
   if (t <= s.t) return s.v;
+  // A pixel that has only ever seen its background sits exactly at u_bg (noise moves V_ref,
+  // never V): the formula below would give u_bg + 0·e^{…}, so skip the exponential. This is
+  // most of the array-wide noise events.
+  if (s.v == s.u_bg) return s.u_bg;
   return s.u_bg + (s.v - s.u_bg) * std::exp(-static_cast<double>(s.k_bg) * (t - s.t));
 }
 

@@ -15,6 +15,18 @@ constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr std::uint32_t kSerialLimit = 0xF0000000U;  // renumber before the 32-bit counters wrap
 constexpr int kMaxStepsPerSegment = 100000;
 constexpr std::int64_t kWheelSize = SparseEmulatorWheel::kSize;
+// How far ahead random pixel states are prefetched: enough misses in flight to cover the memory
+// latency, few enough that the lines are still in L1/L2 when used.
+constexpr std::size_t kPrefetchAhead = 16;
+
+// A hint only (PixelState is one aligned line); compiles to nothing where unsupported.
+inline void prefetch(const void* p) noexcept {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(p);
+#else
+  (void)p;
+#endif
+}
 
 bool heap_later(const auto& a, const auto& b) noexcept {
   if (a.t != b.t) return a.t > b.t;
@@ -63,6 +75,8 @@ SparseEmulator::SparseEmulator(const EmulatorConfig& config, const IrradianceSou
       ramp_rate_limit_(config_.pixel.lowpass ? 2.0 * 3.14159265358979323846e-6 * config_.pixel.cutoff_max_hz
                                              : std::numeric_limits<double>::infinity()) {
   states_.resize(background_.size());
+  drive_.resize(background_.size());
+  noise_head_.assign(background_.size(), kNone);
   for (std::size_t i = 0; i < states_.size(); ++i) {
     model_.init(states_[i], static_cast<std::uint32_t>(i), static_cast<double>(background_[i]), 0.0);
   }
@@ -81,10 +95,9 @@ void SparseEmulator::renumber_if_needed() {
   // Serial counters are 32-bit; before one could wrap (after ~10^9 grid points, a day of
   // simulated time), forget every serial stored in the pixels. Done between windows only.
   if (window_serial_ < kSerialLimit && grid_serial_ < kSerialLimit) return;
-  for (PixelState& s : states_) {
-    s.cache_serial = 0;
-    s.drive_window = 0;
-    s.noise_window = 0;
+  for (DriveState& d : drive_) {
+    d.cache_serial = 0;
+    d.drive_window = 0;
   }
   window_serial_ = 0;
   grid_serial_ = 0;
@@ -115,7 +128,6 @@ void SparseEmulator::run_window(TimeUs w0_us, TimeUs w1_us, const EventSink& sin
     const auto w = static_cast<std::int64_t>(std::floor(e.t / static_cast<double>(config_.window_us)));
     wheel_[static_cast<std::size_t>(std::max(w, window_index_) % kWheelSize)].push_back(e);
   }
-  RawEventBuffer& out = output_.buffer();
 
   build_grid(w0, w1);
   draw_noise(w1);
@@ -125,44 +137,68 @@ void SparseEmulator::run_window(TimeUs w0_us, TimeUs w1_us, const EventSink& sin
   // again next window: their scheduling waits until that is known (saves a heap entry each).
   const std::uint32_t last_point = grid_.back().serial;
   for (std::uint32_t index : deferred_) {
-    PixelState& s = states_[index];
-    if (s.drive_window != window_serial_) schedule(index, s);
+    if (drive_[index].drive_window != window_serial_) schedule(index, states_[index]);
   }
   deferred_.clear();
   for (std::uint32_t index : driven_) {
     PixelState& s = states_[index];
-    if (s.t == w1 && s.cache_serial == last_point && s.i_cache != s.bg_lux) {
+    const DriveState& d = drive_[index];
+    if (s.t == w1 && d.cache_serial == last_point && d.i_cache != background_[index]) {
       deferred_.push_back(index);
     } else {
       schedule(index, s);
     }
   }
 
-  // Noise on pixels that are free at that instant.
-  for (NoiseEvent& n : noise_events_) {
+  apply_free_noise();
+  run_due(w1);
+  for (const NoiseEvent& n : noise_events_) noise_head_[n.index] = kNone;
+  output_.flush(w0_us, w1_us, sink, stats_);
+}
+
+void SparseEmulator::apply_free_noise() {
+  // Noise on pixels that are free at that instant: random pixels, so each costs a line fill of
+  // its state; they are prefetched a fixed distance ahead, which overlaps those misses without
+  // evicting the lines before their use (as prefetching the whole window at once could).
+  RawEventBuffer& out = output_.buffer();
+  const std::size_t n_events = noise_events_.size();
+  for (std::size_t i = 0; i < std::min(n_events, kPrefetchAhead); ++i) prefetch_state(noise_events_[i].index);
+  for (std::size_t i = 0; i < n_events; ++i) {
+    if (i + kPrefetchAhead < n_events) prefetch_state(noise_events_[i + kPrefetchAhead].index);
+    NoiseEvent& n = noise_events_[i];
     if (n.consumed) continue;
     PixelState& s = states_[n.index];
     model_.advance_free(s, n.index, n.t, out);
-    apply_noise(n.index, s, n, static_cast<double>(s.bg_lux), true);
+    apply_noise(n.index, s, n, static_cast<double>(background_[n.index]), true);
     schedule(n.index, s);
   }
+}
+
+void SparseEmulator::run_due(double w1) {
   // Free pixels' own actions (resets, crossings while relaxing) due in this window: every pixel
   // with one is run to the window end in one go (its input is constant and no noise is left for
   // it), in index order for memory locality.
+  RawEventBuffer& out = output_.buffer();
   due_.clear();
   std::vector<HeapEntry>& bucket = wheel_[static_cast<std::size_t>(window_index_ % kWheelSize)];
-  for (const HeapEntry& e : bucket) {
+  const std::size_t n_bucket = bucket.size();
+  for (std::size_t i = 0; i < std::min(n_bucket, kPrefetchAhead); ++i) prefetch_state(bucket[i].index);
+  for (std::size_t i = 0; i < n_bucket; ++i) {
+    if (i + kPrefetchAhead < n_bucket) prefetch_state(bucket[i + kPrefetchAhead].index);
+    const HeapEntry& e = bucket[i];
     if (states_[e.index].generation == e.generation) due_.push_back(e.index);  // else stale
   }
   bucket.clear();
   std::sort(due_.begin(), due_.end());
-  for (std::uint32_t index : due_) prefetch_state(index);
-  for (std::uint32_t index : due_) {
+  const std::size_t n_due = due_.size();
+  for (std::size_t i = 0; i < std::min(n_due, kPrefetchAhead); ++i) prefetch_state(due_[i]);
+  for (std::size_t i = 0; i < n_due; ++i) {
+    if (i + kPrefetchAhead < n_due) prefetch_state(due_[i + kPrefetchAhead]);
+    const std::uint32_t index = due_[i];
     PixelState& s = states_[index];
     model_.advance_free(s, index, w1, out);
     schedule(index, s);
   }
-  output_.flush(w0_us, w1_us, sink, stats_);
 }
 
 void SparseEmulator::build_grid(double w0, double w1) {
@@ -241,9 +277,32 @@ void SparseEmulator::build_grid(double w0, double w1) {
   }
   before_prep_.resize(before_.size());
   after_prep_.resize(after_.size());
+  factors_.clear();
   for (std::size_t i = 0; i < before_.size(); ++i) {
     before_prep_[i] = prepare(before_[i]);
     after_prep_[i] = prepare(after_[i]);
+    tabulate(before_prep_[i]);
+    tabulate(after_prep_[i]);
+  }
+}
+
+void SparseEmulator::tabulate(Prepared& p) {
+  p.separable = p.lit && p.gaussian && p.s == 0.0;
+  if (!p.separable) return;
+  // One pixel of margin beyond the support, so that every pixel with q² < q_c² is in the table.
+  p.bx0 = static_cast<int>(std::floor(p.x - p.radius)) - 1;
+  p.by0 = static_cast<int>(std::floor(p.y - p.radius)) - 1;
+  p.bw = static_cast<int>(std::ceil(p.x + p.radius)) + 2 - p.bx0;
+  p.bh = static_cast<int>(std::ceil(p.y + p.radius)) + 2 - p.by0;
+  p.fx_off = factors_.size();
+  for (int i = 0; i < p.bw; ++i) {
+    const double a = (static_cast<double>(p.bx0 + i) - p.x) * p.c * p.inv_major;  // as irradiance_at, dy·s = 0
+    factors_.push_back(std::exp(-0.5 * a * a));
+  }
+  p.fy_off = factors_.size();
+  for (int j = 0; j < p.bh; ++j) {
+    const double b = (static_cast<double>(p.by0 + j) - p.y) * p.c * p.inv_minor;
+    factors_.push_back(std::exp(-0.5 * b * b));
   }
 }
 
@@ -254,8 +313,26 @@ SparseEmulator::Prepared SparseEmulator::prepare(const TransmitterSample& smp) n
   p.radius = smp.radius_px();
   p.lit = smp.modulation > 0.0;
   p.gaussian = smp.shape == TransmitterSample::Shape::kGaussian;
-  p.sample = &smp;
-  if (p.gaussian) {
+  if (!p.gaussian) {
+    const StencilFootprint& st = smp.stencil;
+    // Cell coordinate of pixel px: px + (origin − centre); its integer part and fraction.
+    const double gx = st.origin_x - smp.x_px;
+    const double gy = st.origin_y - smp.y_px;
+    const double fx = std::floor(gx);
+    const double fy = std::floor(gy);
+    const double tx = gx - fx;
+    const double ty = gy - fy;
+    p.values = st.values.data();
+    p.width = st.width;
+    p.height = st.height;
+    p.ix0 = static_cast<long>(fx);
+    p.iy0 = static_cast<long>(fy);
+    p.amp = smp.modulation * st.scale;
+    p.w00 = (1 - tx) * (1 - ty);
+    p.w10 = tx * (1 - ty);
+    p.w01 = (1 - tx) * ty;
+    p.w11 = tx * ty;
+  } else {
     const GaussianFootprint& g = smp.gaussian;
     p.qc2 = g.cutoff_sigmas * g.cutoff_sigmas;
     const double floor = std::exp(-0.5 * p.qc2);
@@ -269,26 +346,36 @@ SparseEmulator::Prepared SparseEmulator::prepare(const TransmitterSample& smp) n
   return p;
 }
 
-double SparseEmulator::Prepared::irradiance_at(double px, double py) const noexcept {
+double SparseEmulator::Prepared::stencil_at(int px, int py) const noexcept {
+  const long i = ix0 + px;
+  const long j = iy0 + py;
+  auto at = [&](long ci, long cj) -> double {
+    if (ci < 0 || cj < 0 || ci >= width || cj >= height) return 0.0;
+    return static_cast<double>(values[static_cast<std::size_t>(cj) * static_cast<std::size_t>(width) + static_cast<std::size_t>(ci)]);
+  };
+  return amp * (w00 * at(i, j) + w10 * at(i + 1, j) + w01 * at(i, j + 1) + w11 * at(i + 1, j + 1));
+}
+
+double SparseEmulator::Prepared::irradiance_at(int px, int py, const double* factors) const noexcept {
   if (!lit) return 0.0;
-  if (!gaussian) return sample->irradiance_at(px, py);
+  if (!gaussian) return stencil_at(px, py);
   const double dx = px - x;
   const double dy = py - y;
   const double a = (dx * c + dy * s) * inv_major;
   const double b = (-dx * s + dy * c) * inv_minor;
   const double q2 = a * a + b * b;
   if (q2 >= qc2) return 0.0;
+  if (separable) {
+    return amp * (factors[fx_off + static_cast<std::size_t>(px - bx0)] * factors[fy_off + static_cast<std::size_t>(py - by0)]) -
+           offset;
+  }
   return amp * std::exp(-0.5 * q2) - offset;
 }
 
-double SparseEmulator::irradiance(std::uint32_t index, double x, double y, const Prepared* samples) const {
+double SparseEmulator::irradiance(std::uint32_t index, int x, int y, const Prepared* samples) const {
   double lux = static_cast<double>(background_[index]);
-  for (std::size_t j = 0; j < tx_count_; ++j) lux += samples[j].irradiance_at(x, y);
+  for (std::size_t j = 0; j < tx_count_; ++j) lux += samples[j].irradiance_at(x, y, factors_.data());
   return static_cast<double>(static_cast<float>(lux));  // float-exact, so the per-pixel cache is exact
-}
-
-std::uint32_t SparseEmulator::first_noise(const PixelState& s) const noexcept {
-  return s.noise_window == window_serial_ ? s.noise_head : kNone;
 }
 
 void SparseEmulator::draw_noise(double w1) {
@@ -301,39 +388,32 @@ void SparseEmulator::draw_noise(double w1) {
                                        draws_.back().on, false});
     next_noise_us_ += rng_.exponential() / rate_per_us;
   }
-  // Random look-ups into the alias tables and the pixel states: issue them all before using
-  // any, so that their memory latencies overlap.
-  for (const NoiseField::Draw& d : draws_) noise_.prefetch(d);
-  for (std::size_t i = 0; i < draws_.size(); ++i) {
+  // Random look-ups into the alias tables and the list heads: prefetched a fixed distance
+  // ahead, so that their memory latencies overlap.
+  const std::size_t n_draws = draws_.size();
+  for (std::size_t i = 0; i < std::min(n_draws, kPrefetchAhead); ++i) noise_.prefetch(draws_[i]);
+  for (std::size_t i = 0; i < n_draws; ++i) {
+    if (i + kPrefetchAhead < n_draws) noise_.prefetch(draws_[i + kPrefetchAhead]);
     noise_.resolve(draws_[i]);
     noise_events_[i].index = draws_[i].index;
-    prefetch_state(draws_[i].index);
+    prefetch(&noise_head_[draws_[i].index]);
   }
-  // Per-pixel lists in time order (built back to front).
+  // Per-pixel lists in time order (built back to front); the heads are reset after the window.
   for (std::size_t i = noise_events_.size(); i-- > 0;) {
     NoiseEvent& n = noise_events_[i];
-    PixelState& s = states_[n.index];
-    n.next = first_noise(s);
-    s.noise_window = window_serial_;
-    s.noise_head = static_cast<std::uint32_t>(i);
+    n.next = noise_head_[n.index];
+    noise_head_[n.index] = static_cast<std::uint32_t>(i);
   }
 }
 
-void SparseEmulator::prefetch_state(std::uint32_t index) const noexcept {
-#if defined(__GNUC__) || defined(__clang__)
-  const char* p = reinterpret_cast<const char*>(&states_[index]);
-  __builtin_prefetch(p);
-  __builtin_prefetch(p + sizeof(PixelState) - 1);
-#else
-  (void)index;
-#endif
-}
+void SparseEmulator::prefetch_state(std::uint32_t index) const noexcept { prefetch(&states_[index]); }
 
 void SparseEmulator::apply_noise(std::uint32_t index, PixelState& s, NoiseEvent& n, double lux, bool free) {
   n.consumed = true;
-  if (n.kind == EventKind::kShot && lux > static_cast<double>(s.bg_lux)) {
+  const auto bg = static_cast<double>(background_[index]);
+  if (!free && n.kind == EventKind::kShot && lux > bg) {
     // Thinning: the shot rate falls with irradiance, so the lit pixel keeps r(I)/r(B) of them.
-    const double r_bg = shot_rate_hz(config_.pixel, static_cast<double>(s.bg_lux));
+    const double r_bg = shot_rate_hz(config_.pixel, bg);
     const double keep = r_bg > 0.0 ? shot_rate_hz(config_.pixel, lux) / r_bg : 0.0;
     if (hash_uniform(config_.pixel.seed, PixelModel::kStreamThinning, n.serial) >= keep) {
       ++stats_.shot_thinned;
@@ -360,20 +440,26 @@ void SparseEmulator::schedule(std::uint32_t index, PixelState& s) {
 
 void SparseEmulator::catch_up(std::uint32_t index, PixelState& s, double t) {
   RawEventBuffer& out = output_.buffer();
-  for (std::uint32_t i = first_noise(s); i != kNone; i = noise_events_[i].next) {
+  for (std::uint32_t i = first_noise(index); i != kNone; i = noise_events_[i].next) {
     NoiseEvent& n = noise_events_[i];
     if (n.consumed) continue;
     if (n.t > t) break;
     model_.advance_free(s, index, n.t, out);
-    apply_noise(index, s, n, static_cast<double>(s.bg_lux), true);
+    apply_noise(index, s, n, static_cast<double>(background_[index]), true);
   }
   model_.advance_free(s, index, t, out);
 }
 
-void SparseEmulator::drive(std::uint32_t index, PixelState& s, double ta, double tb, double ia, double ib) {
+void SparseEmulator::drive(std::uint32_t index, PixelState& s, double ta, double tb, double ia, double ib, double ua,
+                           double ub) {
   RawEventBuffer& out = output_.buffer();
+  ++stats_.steps;
+  if (first_noise(index) == kNone) {  // the usual case: one step, both logarithms known
+    model_.step_with_log(s, index, tb, ia, ib, ua, ub, out);
+    return;
+  }
   double i0 = ia;
-  for (std::uint32_t i = first_noise(s); i != kNone; i = noise_events_[i].next) {
+  for (std::uint32_t i = first_noise(index); i != kNone; i = noise_events_[i].next) {
     NoiseEvent& n = noise_events_[i];
     if (n.consumed) continue;
     if (n.t > tb) break;
@@ -383,7 +469,6 @@ void SparseEmulator::drive(std::uint32_t index, PixelState& s, double ta, double
     apply_noise(index, s, n, lux, false);
   }
   model_.step(s, index, tb, i0, ib, out);
-  ++stats_.steps;
 }
 
 void SparseEmulator::drive_steps() {
@@ -408,25 +493,30 @@ void SparseEmulator::drive_steps() {
       for (int y = y0; y <= y1; ++y) {
         for (int x = x0; x <= x1; ++x) {
           const auto index = static_cast<std::uint32_t>(y * width + x);
-          PixelState& s = states_[index];
+          DriveState& d = drive_[index];
           // i_cache holds the pixel's irradiance at grid point cache_serial (value before it):
           // it doubles as the "already done for another transmitter" mark of this step.
-          if (s.cache_serial == grid_[g + 1].serial) continue;
-          const double ia = (s.cache_serial == grid_[g].serial && !grid_[g].jump)
-                                ? static_cast<double>(s.i_cache)
-                                : irradiance(index, x, y, at_a);
+          if (d.cache_serial == grid_[g + 1].serial) continue;
+          const bool cached = d.cache_serial == grid_[g].serial && !grid_[g].jump;
+          const double ia = cached ? static_cast<double>(d.i_cache) : irradiance(index, x, y, at_a);
           const double ib = irradiance(index, x, y, at_b);
-          const double bg = static_cast<double>(s.bg_lux);
-          s.i_cache = static_cast<float>(ib);
-          s.cache_serial = grid_[g + 1].serial;
-          if (ia == bg && ib == bg) continue;  // unlit on this step: stays free
-          if (s.drive_window != window_serial_) {
-            s.drive_window = window_serial_;
+          const auto bg = static_cast<double>(background_[index]);
+          d.cache_serial = grid_[g + 1].serial;
+          d.i_cache = static_cast<float>(ib);
+          if (ia == bg && ib == bg) continue;  // unlit on this step: stays free (u_cache not kept)
+          PixelState& s = states_[index];
+          // A cached start that is not the background was the end of a lit step, whose u_cache
+          // was kept.
+          const double ua = (ia == bg) ? s.u_bg : cached ? d.u_cache : model_.log_intensity(ia);
+          const double ub = (ib == ia) ? ua : (ib == bg) ? s.u_bg : model_.log_intensity(ib);
+          d.u_cache = ub;
+          if (d.drive_window != window_serial_) {
+            d.drive_window = window_serial_;
             ++s.generation;  // its scheduled free action, if any, is replaced
             driven_.push_back(index);
           }
           if (s.t < ta) catch_up(index, s, ta);
-          drive(index, s, ta, tb, ia, ib);
+          drive(index, s, ta, tb, ia, ib, ua, ub);
         }
       }
     }

@@ -154,6 +154,81 @@ TEST(PixelModel, ClosedFormMatchesAnIndependentOdeSolver) {
   EXPECT_LT(max_err, 0.02);
 }
 
+TEST(PixelModel, DimPixelStepMatchesTheClosedFormInExtendedPrecision) {
+  // GIVEN dim pixels (k·h ≪ 0.03, where 1 − e^{−kh} is taken from its Taylor series) and brighter
+  // ones (the exp branch), one piece per step (|Δu| ≤ max_log_step), no crossing (high thresholds)
+  EmulatorConfig c = EmulatorConfig::evk4();
+  c.pixel.threshold_on = 5.0;
+  c.pixel.threshold_off = 5.0;
+  c.pixel.threshold_sigma = 0.0;
+  const PixelModel m(c, kSmall);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> llux(std::log(0.01), std::log(3000.0));
+  std::uniform_real_distribution<double> ldur(std::log(0.01), std::log(400.0));
+  std::uniform_real_distribution<double> dv(-0.2, 0.2);
+  std::vector<RawEvent> out;
+  double max_excess = 0.0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const double i0 = std::exp(llux(rng));
+    const double i1 = i0 * std::exp(dv(rng));
+    const double h = std::exp(ldur(rng));
+    PixelState s;
+    m.init(s, 0, i0, 0.0);
+    s.v += dv(rng);  // not settled
+    const long double v0 = s.v;
+    // WHEN stepping, and evaluating V(h) = V0 + (u0 − V0)E + s(kh − E)/k with E = −expm1(−kh) in long double
+    m.step(s, 0, h, i0, i1, out);
+    const long double u0 = std::log(static_cast<long double>(i0) + c.pixel.dark_lux);
+    const long double u1 = std::log(static_cast<long double>(i1) + c.pixel.dark_lux);
+    const long double k = m.mean_rate(i0 + c.pixel.dark_lux, i1 + c.pixel.dark_lux);
+    const long double kh = k * h;
+    const long double e = -std::expm1(-kh);
+    const long double slope = (u1 - u0) / h;
+    const long double v_ref = v0 + (u0 - v0) * e + slope * (kh - e) / k;
+    // THEN the double result agrees to 1e-9 of the change of V plus a few ulps of V (the series
+    // is exact to < 1/2 ulp; the rest is the rounding of u0, u1 and of the sums in double)
+    const long double change = std::abs(v_ref - v0);
+    const long double excess = std::abs(static_cast<long double>(s.v) - v_ref) - 1e-9L * change;
+    max_excess = std::max(max_excess, static_cast<double>(excess));
+  }
+  EXPECT_TRUE(out.empty());
+  EXPECT_LT(max_excess, 1e-13);
+}
+
+TEST(PixelModel, StepWithGivenLogarithmsIsStepBitForBit) {
+  // GIVEN two copies of a pixel on random drives
+  const PixelModel m(EmulatorConfig::evk4(), kSmall);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> llux(std::log(0.1), std::log(5000.0));
+  PixelState a;
+  m.init(a, 3, 40.0, 0.0);
+  PixelState b = a;
+  std::vector<RawEvent> ea;
+  std::vector<RawEvent> eb;
+  double lux = 40.0;
+  for (int i = 0; i < 2000; ++i) {
+    const double next = static_cast<double>(static_cast<float>(std::exp(llux(rng))));
+    const double t1 = a.t + 1.0 + static_cast<double>(i % 7) * 13.0;
+    // WHEN one takes step() and the other step_with_log() with the logarithms computed outside
+    m.step(a, 3, t1, lux, next, ea);
+    m.step_with_log(b, 3, t1, lux, next, m.log_intensity(lux), m.log_intensity(next), eb);
+    lux = next;
+  }
+  // THEN states and events are identical
+  ASSERT_GT(ea.size(), 100U);
+  ASSERT_EQ(ea.size(), eb.size());
+  for (std::size_t i = 0; i < ea.size(); ++i) {
+    EXPECT_EQ(ea[i].t, eb[i].t);
+    EXPECT_EQ(ea[i].p, eb[i].p);
+  }
+  EXPECT_EQ(a.v, b.v);
+  EXPECT_EQ(a.v_ref, b.v_ref);
+  EXPECT_EQ(a.events, b.events);
+  // and the state is one cache line
+  EXPECT_EQ(sizeof(PixelState), 64U);
+  EXPECT_EQ(alignof(PixelState), 64U);
+}
+
 TEST(PixelModel, RefractoryAndLatencyKeepEventsApart) {
   EmulatorConfig c = testing::ideal_lowpass_config();
   c.pixel.refractory_us = 25.0;

@@ -71,14 +71,14 @@ class NoiseField {
     std::uint32_t alias;
   };
   /// Alias table over `rates` (consumed); returns their sum.
-  static double build_alias(std::vector<double>& rates, std::vector<AliasCell>& table);
+  static double build_alias(std::vector<double>& rates, PixelArray<AliasCell>& table);
 
   PixelConfig config_;
   Geometry geometry_;
   std::span<const float> background_;
   double total_hz_ = 0.0;
   double kind_hz_[3] = {0.0, 0.0, 0.0};  // leak, shot, hot
-  std::vector<AliasCell> tables_[3];
+  PixelArray<AliasCell> tables_[3];
 };
 
 }  // namespace evlink::sim::emulator

@@ -29,6 +29,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -50,24 +51,21 @@ struct RawEvent {
   EventKind kind = EventKind::kSignal;
 };
 
-/// Complete state of one pixel between two updates (plus its frozen parameters).
-struct PixelState {
+/// Complete state of one pixel between two updates (plus its frozen parameters): exactly one
+/// 64-byte cache line, aligned, because the emulators visit pixels at random (noise, due free
+/// pixels) and each visit then costs one line fill. Anything only the sparse emulator's driven
+/// pixels need (irradiance cache, visit marks) lives in that emulator's own side array.
+struct alignas(64) PixelState {
   double v = 0.0;          ///< photoreceptor output V at time t (log units)
   double v_ref = 0.0;      ///< change-detector reference (log units)
   double t = 0.0;          ///< time of v (µs)
   double t_blind = kNoBlind;  ///< end of the blind period (µs), kNoBlind if none
-  double u_bg = 0.0;       ///< ln(B + I_dark) of the static background
+  double u_bg = 0.0;       ///< ln(B + I_dark) of the static background (B rounded to float)
   float k_bg = 0.0F;       ///< low-pass rate k at the background (1/µs)
-  float bg_lux = 0.0F;     ///< static background irradiance (lux)
   float theta_on = 0.0F;   ///< this pixel's ON threshold (log units)
   float theta_off = 0.0F;  ///< this pixel's OFF threshold (log units)
-  float i_cache = 0.0F;    ///< irradiance at grid point cache_serial (lux)
-  std::uint32_t cache_serial = 0;  ///< grid point of i_cache (0 = none); also the visit mark
   std::uint32_t events = 0;        ///< events emitted so far (keys the latency draw)
   std::uint32_t generation = 0;    ///< bumps whenever a scheduled free action becomes stale
-  std::uint32_t drive_window = 0;  ///< last window in which the pixel was driven
-  std::uint32_t noise_window = 0;  ///< window of noise_head
-  std::uint32_t noise_head = 0;    ///< first noise event of this pixel in that window
   /// True while V_ref must still be set to V(t_blind). A free pixel's future is known, so its
   /// reset is computed at once (reset_pending = false while t < t_blind); a pixel that gets
   /// driven before t_blind sets it back to true.
@@ -77,6 +75,31 @@ struct PixelState {
   /// Comparator disabled at the pixel's current time.
   [[nodiscard]] bool blind() const noexcept { return t < t_blind; }
 };
+static_assert(sizeof(PixelState) == 64, "PixelState is meant to fill exactly one cache line");
+
+/// Raw storage for the emulators' per-pixel arrays (tens of MB at 1280×720, visited at random):
+/// 64-byte aligned and, from 4 MiB on, 2 MiB aligned with a transparent-huge-page hint on Linux,
+/// so that a random visit costs a cache miss but rarely a TLB miss (page walk) as well. Elsewhere
+/// it is a plain aligned allocation.
+[[nodiscard]] void* allocate_pixel_array(std::size_t bytes);
+void free_pixel_array(void* p, std::size_t bytes) noexcept;
+
+template <class T>
+struct PixelArrayAllocator {
+  using value_type = T;
+  PixelArrayAllocator() noexcept = default;
+  template <class U>
+  explicit PixelArrayAllocator(const PixelArrayAllocator<U>& /*other*/) noexcept {}
+  [[nodiscard]] T* allocate(std::size_t n) { return static_cast<T*>(allocate_pixel_array(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t n) noexcept { free_pixel_array(p, n * sizeof(T)); }
+  template <class U>
+  bool operator==(const PixelArrayAllocator<U>& /*other*/) const noexcept { return true; }
+};
+static_assert(alignof(std::max_align_t) <= 64);
+
+/// A per-pixel array (see PixelArrayAllocator).
+template <class T>
+using PixelArray = std::vector<T, PixelArrayAllocator<T>>;
 
 /// Collects emitted events (a reusable buffer; no allocation once warmed up).
 using RawEventBuffer = std::vector<RawEvent>;
@@ -116,6 +139,11 @@ class PixelModel {
   /// Advances the pixel from s.t to t1 on a step where its irradiance goes linearly from i0 to
   /// i1 (lux), emitting the signal events it fires. Precondition: s.t ≤ t1.
   void step(PixelState& s, std::uint32_t index, double t1, double i0, double i1, RawEventBuffer& out) const;
+  /// The same with u0 = log_intensity(i0) and u1 = log_intensity(i1) given (bit for bit what
+  /// step() computes): a caller that integrates a pixel over consecutive steps reuses the end
+  /// of one as the start of the next and saves a logarithm per step.
+  void step_with_log(PixelState& s, std::uint32_t index, double t1, double i0, double i1, double u0, double u1,
+                     RawEventBuffer& out) const;
 
   /// Time of the next thing the pixel does on its own under its constant background
   /// (reset at the end of a blind period, or a threshold crossing); +inf if it is settled.

@@ -20,7 +20,7 @@
 //  5. Output. Events (stamped t_cross + latency, floor to µs) are counting-sorted per window,
 //     thinned by the optional ERC and passed to the sink. Events stamped past the window wait for
 //     the next one.
-// Memory: per-pixel state (88 B/px, 81 MB at 1280×720), the alias table, one window of events
+// Memory: per-pixel state (64 + 24 + 4 B/px, 81 MB at 1280×720), the alias tables, one window of events
 // and the wheel of unsettled pixels; nothing grows with the run length.
 // Determinism: per-pixel parameters and latency draws are hashed from (seed, pixel, ordinal); the
 // noise arrivals use a seeded sequential generator; processing order is fixed. Same seed → same
@@ -87,13 +87,34 @@ class SparseEmulator {
     double c, s, inv_major, inv_minor;
     bool lit;             // modulation > 0
     bool gaussian;
-    const TransmitterSample* sample;  // for stencils
-    [[nodiscard]] double irradiance_at(double px, double py) const noexcept;
+    // Stencil: pixel (px, py) reads cells (px + ix0 + {0,1}, py + iy0 + {0,1}) with bilinear
+    // weights that are the same for every pixel (the sub-pixel shift of the sample), so they
+    // are computed once per sample; amp = modulation · scale.
+    const float* values;
+    long ix0, iy0;
+    int width, height;
+    double w00, w10, w01, w11;
+    // Axis-aligned Gaussian (sin(angle) = 0): exp(−q²/2) = exp(−a²/2)·exp(−b²/2), tabulated per
+    // column and row of the support box in factors_ (bx0, by0: first column and row), so a
+    // pixel costs a product instead of an exponential.
+    bool separable;
+    int bx0, by0, bw, bh;
+    std::size_t fx_off, fy_off;
+    [[nodiscard]] double irradiance_at(int px, int py, const double* factors) const noexcept;
+    [[nodiscard]] double stencil_at(int px, int py) const noexcept;
   };
   struct HeapEntry {
     double t;
     std::uint32_t index;
     std::uint32_t generation;
+  };
+  /// What only driven pixels need, beside the hot PixelState (24 B/px): driven pixels are
+  /// contiguous under a transmitter, so these are read in runs, never at random.
+  struct DriveState {
+    double u_cache = 0.0;            // ln(i_cache + I_dark), exactly as PixelModel::step takes it
+    float i_cache = 0.0F;            // irradiance at grid point cache_serial (lux)
+    std::uint32_t cache_serial = 0;  // grid point of i_cache (0 = none); also the visit mark
+    std::uint32_t drive_window = 0;  // last window in which the pixel was driven
   };
 
   void run_window(TimeUs w0, TimeUs w1, const EventSink& sink);
@@ -101,12 +122,15 @@ class SparseEmulator {
   void draw_noise(double w1);
   void drive_steps();
   void catch_up(std::uint32_t index, PixelState& s, double t);
-  void drive(std::uint32_t index, PixelState& s, double ta, double tb, double ia, double ib);
+  void apply_free_noise();
+  void run_due(double w1);
+  void drive(std::uint32_t index, PixelState& s, double ta, double tb, double ia, double ib, double ua, double ub);
   void apply_noise(std::uint32_t index, PixelState& s, NoiseEvent& n, double lux, bool free);
   void schedule(std::uint32_t index, PixelState& s);
-  [[nodiscard]] double irradiance(std::uint32_t index, double x, double y, const Prepared* samples) const;
+  [[nodiscard]] double irradiance(std::uint32_t index, int x, int y, const Prepared* samples) const;
   static Prepared prepare(const TransmitterSample& s) noexcept;
-  [[nodiscard]] std::uint32_t first_noise(const PixelState& s) const noexcept;
+  void tabulate(Prepared& p);
+  [[nodiscard]] std::uint32_t first_noise(std::uint32_t index) const noexcept { return noise_head_[index]; }
   std::uint32_t next_serial(std::uint32_t& counter);
   void renumber_if_needed();
   void prefetch_state(std::uint32_t index) const noexcept;
@@ -120,7 +144,9 @@ class SparseEmulator {
   NoiseField noise_;
   OutputStage output_;
   EmulatorStats stats_{};
-  std::vector<PixelState> states_;
+  PixelArray<PixelState> states_;   // hot: 64 B/px, one cache line each
+  PixelArray<DriveState> drive_;    // same index
+  PixelArray<std::uint32_t> noise_head_;  // first noise event of the pixel in this window, or none
   TimeUs now_ = 0;
 
   // per-window scratch, reused
@@ -131,6 +157,7 @@ class SparseEmulator {
   std::vector<TransmitterSample> after_;
   std::vector<Prepared> before_prep_;  // same layout as before_/after_
   std::vector<Prepared> after_prep_;
+  std::vector<double> factors_;  // separable Gaussian factors of before_prep_/after_prep_
   std::vector<TransmitterSample> scratch_a_, scratch_b_, scratch_m_, prev_end_;
   std::vector<std::uint32_t> driven_;
   std::vector<std::uint32_t> due_;
