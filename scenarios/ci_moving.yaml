@@ -1,9 +1,9 @@
-# Small and quick, for CI sweeps (scenarios/ci_sweep.yaml): a 320x240 sensor, 300 ms, a normal
+# Small and quick, for CI sweeps (scenarios/ci_sweep.yaml): a 320x240 sensor, 300 ms, a bright
 # LED 2 m away circling 160 px across, outdoors, a short message repeated so that a receiver that
 # acquires late still finds message starts.
 schema: 1
 name: ci_moving
-description: CI - a 320x240 sensor, a normal LED at 2 m on a 160 px circle at 2000 px/s, 5 kbit/s, short repeated message.
+description: CI - a 320x240 sensor, a bright LED at 2 m on a 160 px circle at 2000 px/s, 5 kbit/s, short repeated message.
 duration_us: 300000
 seed: 5
 camera:
@@ -13,7 +13,7 @@ camera:
   focus_distance_m: 2
 transmitters:
   - name: ci
-    led: normal
+    led: bright
     bit_rate_hz: 5000
     message: "evlink CI: moving LED"
     repeats: 0

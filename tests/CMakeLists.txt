@@ -46,6 +46,8 @@ endif()
 if(TARGET evlink AND TARGET evlink_testbed)
   add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/sweep_cli_test.sh $<TARGET_FILE:evlink>
                                   ${PROJECT_SOURCE_DIR})
+  add_test(NAME sweep_ci COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/sweep_ci_test.sh $<TARGET_FILE:evlink>
+                                 ${PROJECT_SOURCE_DIR})
 endif()
 
 if(EVLINK_BUILD_FUZZ)
