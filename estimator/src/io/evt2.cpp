@@ -271,7 +271,7 @@ Evt2Encoder::Word* Evt2Encoder::reserve(Word* p, std::size_t n) { return detail:
 
 void Evt2Encoder::fail(Word* p, std::uint64_t index, const std::string& what) {
   size_ = static_cast<std::size_t>(p - buf_.data());
-  throw FormatError(file_, index, what);
+  throw FormatError(file_, index, what, OffsetKind::kEvent);
 }
 
 Evt2Encoder::Word* Evt2Encoder::advance_time(Word* p, TimeUs t) {

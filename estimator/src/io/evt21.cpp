@@ -156,7 +156,7 @@ Evt21Encoder::Word* Evt21Encoder::reserve(Word* p, std::size_t n) { return detai
 
 void Evt21Encoder::fail(Word* p, std::uint64_t index, const std::string& what) {
   size_ = static_cast<std::size_t>(p - buf_.data());
-  throw FormatError(file_, index, what);
+  throw FormatError(file_, index, what, OffsetKind::kEvent);
 }
 
 Evt21Encoder::Word* Evt21Encoder::advance_time(Word* p, TimeUs t) {

@@ -336,7 +336,7 @@ Evt3Encoder::Word* Evt3Encoder::reserve(Word* p, std::size_t n) { return detail:
 
 void Evt3Encoder::fail(Word* p, std::uint64_t index, const std::string& what) {
   size_ = static_cast<std::size_t>(p - buf_.data());
-  throw FormatError(file_, index, what);
+  throw FormatError(file_, index, what, OffsetKind::kEvent);
 }
 
 Evt3Encoder::Word* Evt3Encoder::advance_time(Word* p, TimeUs t) {

@@ -168,12 +168,14 @@ class RawWriter final : public EventWriter {
         throw FormatError(name_, events_ + i,
                           "event (" + std::to_string(e.x) + "," + std::to_string(e.y) + ") outside the " +
                               std::to_string(geometry_.width) + "x" + std::to_string(geometry_.height) +
-                              " geometry");
+                              " geometry",
+                          OffsetKind::kEvent);
       }
       if (e.t < prev || e.t < 0 || e.t >= kMaxRawEncodeTimeUs) {
         throw FormatError(name_, events_ + i,
                           "event time " + std::to_string(e.t) + " us is earlier than the previous event (" +
-                              std::to_string(prev) + " us) or outside [0, 2^40) us");
+                              std::to_string(prev) + " us) or outside [0, 2^40) us",
+                          OffsetKind::kEvent);
       }
       prev = e.t;
     }
@@ -191,16 +193,19 @@ class RawWriter final : public EventWriter {
       if (tr.id < 0 || tr.id > Encoder::kMaxTriggerId) {
         throw FormatError(name_, index,
                           "trigger channel id " + std::to_string(tr.id) + " outside 0.." +
-                              std::to_string(Encoder::kMaxTriggerId));
+                              std::to_string(Encoder::kMaxTriggerId),
+                          OffsetKind::kTrigger);
       }
       if (tr.t < 0 || tr.t >= kMaxRawEncodeTimeUs) {
-        throw FormatError(name_, index, "trigger time " + std::to_string(tr.t) + " us outside [0, 2^40) us");
+        throw FormatError(name_, index, "trigger time " + std::to_string(tr.t) + " us outside [0, 2^40) us",
+                          OffsetKind::kTrigger);
       }
       if (tr.t < encoded_t_) {
         throw FormatError(name_, index,
                           "trigger at " + std::to_string(tr.t) + " us is earlier than events already encoded (" +
                               std::to_string(encoded_t_) +
-                              " us); give triggers no later than the write() after their events");
+                              " us); give triggers no later than the write() after their events",
+                          OffsetKind::kTrigger);
       }
       // Sorted insertion, stable for equal times; usually an append.
       const auto at = std::upper_bound(pending_.begin(), pending_.end(), tr.t,

@@ -262,6 +262,9 @@ TEST(RawWriter, RejectsBadEventsAndLeavesNoFile) {
       } catch (const FormatError& e) {
         EXPECT_EQ(e.file(), p.string());
         EXPECT_EQ(e.offset(), 3u);
+        // A writer names the offending event by its index, not as a byte offset.
+        EXPECT_EQ(e.offset_kind(), OffsetKind::kEvent);
+        EXPECT_NE(std::string(e.what()).find(": event 3: "), std::string::npos) << e.what();
       }
       try {
         w->write(std::vector<Event>{make_event(40, 640, 0, 0)});
@@ -271,7 +274,13 @@ TEST(RawWriter, RejectsBadEventsAndLeavesNoFile) {
       }
       EXPECT_THROW(w->write(std::vector<Event>{make_event(40, 0, 480, 0)}), FormatError);
       EXPECT_THROW(w->write(std::vector<Event>{make_event(TimeUs{1} << 41, 0, 0, 0)}), FormatError);
-      EXPECT_THROW(w->write_triggers(std::vector<TriggerEvent>{{50, 0, 99}}), FormatError);
+      try {
+        w->write_triggers(std::vector<TriggerEvent>{{50, 0, 99}});
+        FAIL() << "trigger channel 99 accepted";
+      } catch (const FormatError& e) {
+        EXPECT_EQ(e.offset_kind(), OffsetKind::kTrigger);
+        EXPECT_NE(std::string(e.what()).find(": trigger 0: "), std::string::npos) << e.what();
+      }
       // Triggers may still fall inside the latest batch, not before it.
       w->write(std::vector<Event>{make_event(100, 0, 0, 0)});
       w->write(std::vector<Event>{make_event(200, 0, 0, 0)});
