@@ -1,13 +1,13 @@
 # The flagship run (the README's first command): an LED on a drone flying an agile random 3-D
 # trajectory 7–9 m from the camera (speed bound 20 m/s, accelerations up to 60 m/s²; with these
 # settings the image speed averages ≈ 1500 px/s and peaks at ≈ 2600 px/s, and the drone stays in
-# view), sending a paragraph of text at 10 kbit/s, outdoors in daylight. The paragraph (618
-# characters, 0.68 s per copy) is sent twice; the receiver must find the transmitter with no
-# prior, track it and decode every word.
+# view), sending a paragraph of text at 5 kbit/s, outdoors in daylight. The LED idles (steadily
+# on) for 22 ms, then sends the paragraph once (1.37 s); the receiver must find the transmitter
+# with no prior — it can only do so once the LED blinks — track it and decode every word.
 schema: 1
 name: flagship_drone
-description: Drone-borne bright LED at 7-9 m, up to 2600 px/s, 10 kbit/s UART 7E2, a paragraph sent twice, daylight.
-duration_us: 1400000
+description: Drone-borne bright LED at 7-9 m, up to 2600 px/s, 5 kbit/s UART 7E2, a paragraph of text, daylight.
+duration_us: 1420000
 seed: 2026
 camera:
   f_number: 2.8
@@ -15,10 +15,10 @@ camera:
 transmitters:
   - name: drone_led
     led: bright
-    bit_rate_hz: 10000
+    bit_rate_hz: 5000
     message_file: messages/earendel.txt
-    repeats: 2
-    lead_in_us: 2000
+    repeats: 1
+    lead_in_us: 22000
     motion:
       type: drone
       centre_px: [640, 360]

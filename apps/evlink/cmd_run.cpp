@@ -35,8 +35,8 @@ struct RunOptions {
   double warmup_ms = 20.0;
   bool estimate_bit_rate = false;
   bool quiet = false;
-  double oracle_scale = 1.25;
-  double oracle_floor_px = 1.5;
+  double oracle_scale = 2.0;
+  double oracle_floor_px = 2.5;
 };
 
 int run_run(const RunOptions& o) {

@@ -77,9 +77,10 @@ class TruthTable {
   std::vector<std::uint8_t> visible_;
 };
 
-// The upper bound: a decoder fed the events that fall inside the true footprint. The region is
+// Perfect tracking: a decoder fed the events that fall inside the true footprint. The region is
 // the disk of radius max(scale · a*, floor) around the true centre at the event's time (a* the
-// second-moment semi-axis, 2σ for a Gaussian spot: the default 1.25 a* = 2.5σ is the pipeline's region rule).
+// second-moment semi-axis, 2σ for a Gaussian spot: the default 2 a* = 4σ, floored at 2.5 px, decoded best
+// of 1.25/2/2.5/3 a* on the flagship, the disk at 1500 px/s and the tests' tiny scene).
 class OracleReceiver {
  public:
   OracleReceiver(const estimator::OokDecoder::Config& decoder, const TruthTable& truth, double scale,

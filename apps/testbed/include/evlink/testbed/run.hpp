@@ -52,8 +52,8 @@ struct RunConfig {
   TimeUs warmup_us = 20'000;        ///< acquisition allowance, not scored (µs), ≥ 0
   /// Oracle region: the disk of radius max(oracle_scale · a*, oracle_floor_px) around the true
   /// centre (a* = true second-moment semi-major axis, px).
-  double oracle_scale = 1.25;
-  double oracle_floor_px = 1.5;
+  double oracle_scale = 2.0;
+  double oracle_floor_px = 2.5;
   std::filesystem::path save_events;  ///< also write the events here (format from the extension)
   std::filesystem::path save_truth;   ///< also write truth.csv / truth.json into this directory
   /// Called after every emulator window with (simulated µs so far, total µs).
