@@ -100,7 +100,7 @@ bool accumulate(EventSpan events, TimeUs t_end, double ox, double oy, const Blob
   const double g01 = gate.g01;
   const double g11 = gate.g11;
   const double chi2 = gate.chi2;
-  const double off_weight = gate.off_weight;
+  const double pol_weight[2] = {gate.off_weight, 1.0};  // OFF, ON
   const double* lo = decay.fine.data();
   const double* hi = decay.coarse.data();
   constexpr auto kSpan = static_cast<std::uint64_t>(BlobMomentEstimator::kDecayTableSpan);
@@ -126,26 +126,29 @@ bool accumulate(EventSpan events, TimeUs t_end, double ox, double oy, const Blob
       w = std::exp(-decay.beta_per_us * static_cast<double>(age_i));
       if (w < kNegligibleWeight) break;
     }
-    if (e.p == 0) {
-      w *= off_weight;
-      if (w == 0.0) continue;  // OFF events ignored: neither used nor rejected
-    }
-    ++seen;
+    // Branch-free from here on: the gate decision and the polarity are data-dependent (ON and OFF
+    // events interleave, the trimming gate cuts the blob's tails at random), and a mispredicted
+    // branch per few events cost more than the whole accumulation. A rejected event adds w·0 = +0
+    // to every sum, which leaves it bit-identical to skipping the event.
+    w *= pol_weight[e.p != 0 ? 1 : 0];
+    const bool weighted = (e.p != 0) | (w != 0.0);  // OFF events at weight 0: neither used nor rejected
     const double age_us = static_cast<double>(age_i);
     const double dx = static_cast<double>(e.x) - ox;
     const double dy = static_cast<double>(e.y) - oy;
     const double rx = dx + vx * age_us;
     const double ry = dy + vy * age_us;
-    if (g00 * rx * rx + g01 * rx * ry + g11 * ry * ry > chi2) continue;
-    ++used;
-    sw += w;
-    sw2 += w * w;
-    swx += w * dx;
-    swy += w * dy;
-    swxx += w * dx * dx;
-    swxy += w * dx * dy;
-    swyy += w * dy * dy;
-    swage += w * age_us;
+    const bool inside = weighted & !(g00 * rx * rx + g01 * rx * ry + g11 * ry * ry > chi2);  // NaN d² passes, as before
+    seen += weighted ? 1U : 0U;
+    used += inside ? 1U : 0U;
+    const double wu = inside ? w : 0.0;
+    sw += wu;
+    sw2 += wu * wu;
+    swx += wu * dx;
+    swy += wu * dy;
+    swxx += wu * dx * dx;
+    swxy += wu * dx * dy;
+    swyy += wu * dy * dy;
+    swage += wu * age_us;
   }
   out.sw = sw;
   out.sw2 = sw2;

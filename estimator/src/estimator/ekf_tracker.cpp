@@ -50,6 +50,9 @@ EkfTracker::EkfTracker(const Config& config) : config_(config) {
   require(std::isfinite(config.max_position_std_px) && config.max_position_std_px > 0.0, "max_position_std_px",
           "must be finite and > 0 (px)");
   for (int i = 0; i < kDim; ++i) q_diag_(i) = config.process_noise[static_cast<std::size_t>(i)];
+  // Without OFF events the ON/OFF offset d is unobservable (only p + d is seen): it is held at 0
+  // with zero variance, so that p itself is the centre of the ON events.
+  if (config.on_events_only) q_diag_(kDx) = q_diag_(kDy) = 0.0;
   gate_px_ = config.base_gate_px;
 }
 
@@ -64,6 +67,7 @@ void EkfTracker::reset(const BlobEstimate& initial) {
   x_(kTheta) = initial.theta;
   P_.setZero();
   for (int i = 0; i < kDim; ++i) P_(i, i) = config_.initial_variance[static_cast<std::size_t>(i)];
+  if (config_.on_events_only) P_(kDx, kDx) = P_(kDy, kDy) = 0.0;  // d ≡ 0 (see the constructor)
   t_event_ = t_end_ = t_gate_ = initial.t;
   gate_px_ = config_.base_gate_px;
   ring_head_ = 0;
@@ -213,7 +217,9 @@ void EkfTracker::accept(EventSpan packet, TimeUs t_end) {
   std::size_t used = 0;
   if (!failed_) {
     const double gate2 = gate_px_ * gate_px_;
+    const bool on_only = config_.on_events_only;
     for (const Event& ev : packet) {
+      if (on_only && ev.p == 0) continue;  // OFF trail of a moving LED (Config::on_events_only)
       double cx = x_(kPx);
       double cy = x_(kPy);
       if (config_.gate_on_prediction) {

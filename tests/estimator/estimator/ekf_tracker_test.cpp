@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 #include <stdexcept>
@@ -224,6 +225,33 @@ TEST(EkfGate, EventsOutsideTheGateAreIgnoredAndSupportIsCounted) {
   EXPECT_EQ(ekf.stats().events_rejected, 6u);
   EXPECT_TRUE(ekf.lost());
   EXPECT_NEAR(ekf.estimate().x, 100.0, 1e-9);
+}
+
+TEST(EkfGate, OnEventsOnlyIgnoresOffEventsAndHoldsTheOffsetAtZero) {
+  // GIVEN a blinking blob (ON and OFF events, seeded) and two EKFs, one with the ON-only policy
+  BlobSpec spec;
+  spec.speed_px_per_s = 0.0;
+  spec.duration_us = 40'000;
+  const BlobStream stream = generate_blob_events(spec);
+  const auto off_count = static_cast<std::uint64_t>(
+      std::count_if(stream.events.begin(), stream.events.end(), [](const Event& e) { return e.p == 0; }));
+  ASSERT_GT(off_count, 100u);
+  EkfTracker::Config cfg;
+  cfg.on_events_only = true;
+  EkfTracker on_only(cfg);
+  EkfTracker both;
+  on_only.reset(initial_from(spec));
+  both.reset(initial_from(spec));
+  (void)score_track(on_only, spec, stream.events, kPacketUs, 0);
+  (void)score_track(both, spec, stream.events, kPacketUs, 0);
+  // THEN no OFF event is used, d stays exactly 0, and the blob is still tracked
+  EXPECT_LE(on_only.stats().events_used + off_count, both.stats().events_used + both.stats().events_rejected);
+  EXPECT_GE(on_only.stats().events_rejected, off_count);
+  EXPECT_EQ(on_only.state()(EkfTracker::kDx), 0.0);
+  EXPECT_EQ(on_only.state()(EkfTracker::kDy), 0.0);
+  EXPECT_FALSE(on_only.lost());
+  EXPECT_NEAR(on_only.estimate().x, spec.x0, 1.0);
+  EXPECT_NEAR(on_only.estimate().y, spec.y0, 1.0);
 }
 
 TEST(EkfGate, AdaptiveGateNeverFallsBelowTheBase) {

@@ -36,6 +36,8 @@
 // radius adapts once per packet: r ← g r + (1 − g) 2.5 max(λ), g = exp(−1.4 Δt_s), r >= base.
 // Defaults for P0 and Q are the AEB "car" configuration (1280×720, headlights: closest to an LED).
 // λ is clamped at min_axis_px after each update (as AEMOT does at 1 px).
+// Optional input policy (Config::on_events_only, off by default, on in the pipeline): OFF events
+// are not associated at all (see docs/estimator_math.md, "EKF baseline: differences from AEB").
 #pragma once
 
 #include <array>
@@ -68,6 +70,14 @@ struct EkfTrackerConfig {
   double gate_adapt_position_variance_px2 = 3.0;  ///< adapt only below this P(p, p) (px²)
   bool gate_on_prediction = true;   ///< gate around p + v Δt (true) or the last posterior p
   double min_axis_px = 0.5;         ///< λ clamp after each update (px)
+  /// Input policy, not part of AEB (false = faithful): take ON events only. A moving LED seen by
+  /// pixels of limited bandwidth fires its ON events where it is and its OFF events along a trail
+  /// that relaxes behind it for milliseconds (BlobMomentConfig::off_event_weight); the offset d
+  /// of the model is a constant displacement and cannot absorb a trail tens of pixels long, so the
+  /// trail drags a per-event tracker. With ON events only d is unobservable and is held at 0 (zero
+  /// P0 and Q), so p is the ON centre; the pipeline turns this on (tracked_ekf_defaults), as it
+  /// does for the UKFs.
+  bool on_events_only = false;
   int max_unsupported_packets = 50; ///< lost() after this many packets in a row without an event
   double max_position_std_px = 30.0;  ///< lost() when the position std exceeds this (px)
 

@@ -13,6 +13,8 @@
 // paper's disk, docs/estimator_math.md §7): the UKF trackers measure the centre on ON events only
 // (BlobMomentConfig::off_event_weight = 0: OFF events trail a moving LED), and the decoder uses
 // centred thresholds (OokDecoder::Config::centred_thresholds: the region events are mostly ON).
+// The EKF baseline takes ON events only for the same reason (EkfTrackerConfig::on_events_only)
+// and uses AEB's "spin-dot" P0/Q rather than the component default "car".
 //
 // Two execution modes with identical output: single-threaded (deterministic, for tests and
 // sweeps) and two threads (tracking in the caller's thread, decoding in a worker) joined by the
@@ -63,12 +65,22 @@ enum class TrackerKind { kGaUkf, kEkf, kUkf };
   return c;
 }
 
+/// EKF defaults of the pipeline: the published AEB "spin-dot" P0/Q (the "car" P0 of 500 px²/s²
+/// on the velocity pins it to Acquisition's rough Detection::vx/vy, and a disk or a drone LED
+/// moves at thousands of px/s), with the same ON-only input policy as the UKFs
+/// (EkfTrackerConfig::on_events_only: the OFF trail of a moving LED drags a per-event tracker).
+[[nodiscard]] inline EkfTracker::Config tracked_ekf_defaults() {
+  EkfTracker::Config c = EkfTracker::Config::spin_dot();
+  c.on_events_only = true;
+  return c;
+}
+
 struct PipelineConfig {
   Geometry geometry = kEvk4Geometry;
   TimeUs packet_us = 4000;  ///< packet length (µs), 100 µs … 1 s; the paper uses 4 ms
   TrackerKind tracker = TrackerKind::kGaUkf;
   GaUkf::Config gaukf = tracked_ukf_defaults();
-  EkfTracker::Config ekf{};
+  EkfTracker::Config ekf = tracked_ekf_defaults();
   EuclideanUkf::Config ukf = tracked_ukf_defaults();
   GridSpatialFilter::Config filter{};
   Acquisition::Config acquisition{};
