@@ -113,10 +113,22 @@ Scene::Scene(const Scenario& scenario) : scenario_(scenario) {
 
 bool Scene::background_static() const noexcept {
   if (camera_path_->moving()) return false;
-  for (const DistractorConfig& d : scenario_.background.distractors) {
-    if (d.flicker_hz > 0.0 && d.flicker_depth > 0.0) return false;
+  for (std::size_t d = 0; d < distractors_.size(); ++d) {
+    if (distractor_flickers(d)) return false;
   }
   return true;
+}
+
+bool Scene::distractor_flickers(std::size_t d) const {
+  const DistractorConfig& c = scenario_.background.distractors.at(d);
+  return c.flicker_hz > 0.0 && c.flicker_depth > 0.0;
+}
+
+double Scene::distractor_modulation(std::size_t d, double t_us) const {
+  const DistractorConfig& c = scenario_.background.distractors.at(d);
+  if (c.flicker_hz <= 0.0) return 1.0;
+  const double sn = std::sin(std::numbers::pi * c.flicker_hz * t_us * 1e-6 + c.phase_deg * kDeg);
+  return 1.0 - c.flicker_depth * sn * sn;
 }
 
 double Scene::backdrop_lux() const noexcept {
@@ -146,12 +158,8 @@ render::SceneInstant Scene::instant(double t_us) const {
     s.modulation.push_back(t.modulation(t_us));
   }
   for (std::size_t k = 0; k < distractors_.size(); ++k) {
-    const DistractorConfig& d = b.distractors[k];
     render::Emitter e = distractors_[k];
-    if (d.flicker_hz > 0.0) {
-      const double sn = std::sin(std::numbers::pi * d.flicker_hz * t_us * 1e-6 + d.phase_deg * kDeg);
-      e.intensity_cd *= 1.0 - d.flicker_depth * sn * sn;
-    }
+    e.intensity_cd *= distractor_modulation(k, t_us);
     s.distractors.push_back(e);
   }
   return s;

@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <numbers>
+#include <string>
 
 #include "evlink/core/error.hpp"
 
@@ -26,6 +29,14 @@ bool same_shape(const render::FootprintShape& a, const render::FootprintShape& b
   return true;
 }
 
+// Smallest even N with depth·π²/(4N²) ≤ tol: the linear-interpolation bound (h²/8)·max|f''| for
+// f = (depth/2) cos ψ, ψ = 2θ, nodes 2π/N apart in ψ (see scene_source.hpp). At least 4 (two
+// nodes per half period); tol ≥ 1e-6 and depth ≤ 1 give N ≤ 1572.
+int flicker_samples(double depth, double tol) {
+  const int n = static_cast<int>(std::ceil(std::numbers::pi * std::sqrt(depth / (4.0 * tol))));
+  return std::max(4, n + (n & 1));
+}
+
 }  // namespace
 
 SceneSource::SceneSource(const Scene& scene) : SceneSource(scene, Config{}) {}
@@ -34,9 +45,49 @@ SceneSource::SceneSource(const Scene& scene, const Config& config)
     : scene_(scene), config_(config), caches_(scene.transmitter_count()) {
   require(config.phase_step_px > 0.0 && config.phase_step_px <= 0.5, "phase_step_px", "must be in (0, 0.5] px");
   require(config.shape_tolerance > 0.0 && config.shape_tolerance < 0.5, "shape_tolerance", "must be in (0, 0.5)");
-  require(config.allow_dynamic_background || scene.background_static(), "background",
-          "ego-motion or flickering lights change B(pixel, t); the emulator's background is static "
-          "(set allow_dynamic_background to freeze it at t = 0)");
+  require(config.flicker_tolerance >= 1e-6 && config.flicker_tolerance <= 0.1, "flicker_tolerance",
+          "must be in [1e-6, 0.1] (fraction of the peak intensity)");
+  // Flickering lamps are sources of their own (modulated, fixed footprint), but camera motion
+  // moves the whole background across the array: the emulator's B is static and it drives only
+  // the pixels under sources, so that would need a per-window resample of every pixel.
+  require(config.allow_dynamic_background || !scene.camera_moving(), "camera.rotation_rate_deg_s, camera.velocity_m_s",
+          "camera ego-motion is not supported by the sparse emulator: it moves the background B(pixel, t) "
+          "on every pixel, and the emulator's background is static (set allow_dynamic_background to "
+          "freeze B at t = 0)");
+  const render::Pose pose0 = scene.camera_pose(0.0);
+  for (std::size_t d = 0; d < scene.distractor_count(); ++d) {
+    if (!scene.distractor_flickers(d)) continue;
+    const DistractorConfig& dc = scene.scenario().background.distractors[d];
+    Flicker f;
+    f.distractor = d;
+    const render::FootprintShape shape = render::footprint_shape(scene.camera(), pose0, scene.distractor(d));
+    f.visible = shape.visible && shape.flux_lux_px2 > 0.0;
+    f.x_px = shape.centre_px.x();
+    f.y_px = shape.centre_px.y();
+    if (f.visible) {
+      // Rendered once on the pixel grid at the exact centre: the emulator's read-out offset
+      // (origin − centre) is then an integer and the bilinear weights are (1, 0, 0, 0).
+      const render::PixelRect box = render::footprint_bounds(shape);
+      const render::PixelRect grid{box.x - 1, box.y - 1, box.width + 2, box.height + 2};
+      if (grid.width > 65535 || grid.height > 65535) {
+        throw ConfigError("background.distractors[" + std::to_string(d) + "]",
+                          "footprint wider than 65535 px: range_m (m), diameter_mm (mm) or defocus too large");
+      }
+      f.stencil.values.assign(grid.area(), 0.0F);
+      render::add_footprint(shape, grid, f.stencil.values);
+      f.stencil.width = static_cast<std::uint16_t>(grid.width);
+      f.stencil.height = static_cast<std::uint16_t>(grid.height);
+      f.stencil.origin_x = f.x_px - grid.x;
+      f.stencil.origin_y = f.y_px - grid.y;
+    }
+    f.depth = dc.flicker_depth;
+    f.omega_rad_us = std::numbers::pi * dc.flicker_hz * 1e-6;
+    f.phase_rad = dc.phase_deg * (std::numbers::pi / 180.0);
+    f.samples_per_period = flicker_samples(dc.flicker_depth, config.flicker_tolerance);
+    f.step_us = 1e6 / (dc.flicker_hz * f.samples_per_period);
+    f.offset_us = f.phase_rad / f.omega_rad_us;  // θ = kπ/N at t = k·step − φ/(π f)
+    flickers_.push_back(std::move(f));
+  }
 }
 
 Geometry SceneSource::geometry() const { return {scene_.camera().width_px, scene_.camera().height_px}; }
@@ -44,7 +95,23 @@ Geometry SceneSource::geometry() const { return {scene_.camera().width_px, scene
 void SceneSource::background(std::span<float> out) const {
   const render::PixelRect r = render::full_frame(scene_.camera());
   std::unique_ptr<render::Renderer> renderer = scene_.make_renderer();
-  renderer->render_background(scene_.instant(0.0), r, out);
+  render::SceneInstant s = scene_.instant(0.0);
+  // A flickering lamp's constant part (1 − depth)·F_d stays in B; its varying part is a source.
+  // instant() lists the distractors in scenario order.
+  std::vector<render::Emitter> lights;
+  for (std::size_t d = 0; d < s.distractors.size(); ++d) {
+    if (!scene_.distractor_flickers(d)) {
+      lights.push_back(s.distractors[d]);
+      continue;
+    }
+    const double depth = scene_.scenario().background.distractors[d].flicker_depth;
+    if (depth >= 1.0) continue;
+    render::Emitter e = scene_.distractor(d);
+    e.intensity_cd *= 1.0 - depth;
+    lights.push_back(e);
+  }
+  s.distractors = std::move(lights);
+  renderer->render_background(s, r, out);
 }
 
 const SceneSource::Stencil& SceneSource::stencil_for(std::size_t i, const render::FootprintShape& shape, int qx,
@@ -76,6 +143,24 @@ const SceneSource::Stencil& SceneSource::stencil_for(std::size_t i, const render
 }
 
 emulator::TransmitterSample SceneSource::transmitter(std::size_t i, double t_us, emulator::Side side) const {
+  if (i >= scene_.transmitter_count()) {
+    const Flicker& f = flickers_.at(i - scene_.transmitter_count());
+    emulator::TransmitterSample out;
+    out.x_px = f.x_px;
+    out.y_px = f.y_px;
+    out.shape = emulator::TransmitterSample::Shape::kStencil;
+    if (!f.visible) return out;  // m = 0: never drives a pixel
+    // cos² θ is continuous: both sides are the same value, so the emulator sees no jump here.
+    const double c = std::cos(f.omega_rad_us * t_us + f.phase_rad);
+    out.modulation = c * c;
+    out.stencil.values = f.stencil.values;
+    out.stencil.width = f.stencil.width;
+    out.stencil.height = f.stencil.height;
+    out.stencil.origin_x = f.stencil.origin_x;
+    out.stencil.origin_y = f.stencil.origin_y;
+    out.stencil.scale = f.depth;
+    return out;
+  }
   const TransmitterModel& tx = scene_.transmitter(i);
   emulator::TransmitterSample out;
   const render::FootprintShape shape = tx.footprint(t_us);
@@ -113,6 +198,16 @@ void SceneSource::breakpoints(double t0_us, double t1_us, std::vector<double>& o
     auto lo = std::upper_bound(b.begin(), b.end(), t0_us);
     auto hi = std::lower_bound(b.begin(), b.end(), t1_us);
     out.insert(out.end(), lo, hi);
+  }
+  for (const Flicker& f : flickers_) {
+    if (!f.visible) continue;
+    // Samples k·h − offset in (t0, t1); the caller's vector is reused, so this does not allocate
+    // once it has grown to a window's worth.
+    auto k = static_cast<std::int64_t>(std::floor((t0_us + f.offset_us) / f.step_us));
+    for (double t = static_cast<double>(k) * f.step_us - f.offset_us; t < t1_us;
+         t = static_cast<double>(++k) * f.step_us - f.offset_us) {
+      if (t > t0_us) out.push_back(t);
+    }
   }
 }
 

@@ -4,14 +4,15 @@
 //   R_wc(t) = R_wc(0) · Exp([ω t]×),   c_w(t) = c_w(0) + v t,   R_wc(0) = Exp(rotation_deg).
 // Transmitter j: world position p_j(t) (motion.hpp), image position u_j(t) = π(R_wc(t), c_w(t), p_j(t)),
 // modulation m_j(t) (transmitter.hpp), footprint F_j (render/footprint.hpp) at full intensity.
-// Distractor d: I_d(t) = I_peak (1 − depth sin²(π f t + φ)).
+// Distractor d: I_d(t) = I_peak m_d(t),  m_d(t) = 1 − depth sin²(π f t + φ)  (1 when steady).
 // Background sensor illuminance of the backdrop: ρ (illuminance + daylight) T / (4 N²).
 //
 // What the emulator needs, in memory:
 //   scene.transmitter(j).position_px(t), .modulation(t), .bit_edges(), .breakpoints(),
 //   .footprint(t) (ellipse, peak lux, PSF σ, defocus), .add_stencil(t, rect, out) (closed-form,
 //   pixel-integrated F_j at any sub-pixel position), scene.instant(t) for a renderer's
-//   render_background / render_footprint / render_tile, scene.background_static().
+//   render_background / render_footprint / render_tile, scene.background_static(), and per
+//   distractor .distractor(d) (at peak), .distractor_flickers(d), .distractor_modulation(d, t).
 #pragma once
 
 #include <Eigen/Core>
@@ -94,6 +95,16 @@ class Scene {
   [[nodiscard]] render::SceneInstant instant(double t_us) const;
   /// True when B(pixel, t) does not change: no ego-motion and no flickering distractor.
   [[nodiscard]] bool background_static() const noexcept;
+  /// True when the camera moves (ego-motion): every background pixel then changes.
+  [[nodiscard]] bool camera_moving() const noexcept { return camera_path_->moving(); }
+  /// Background lights, in scenario order.
+  [[nodiscard]] std::size_t distractor_count() const noexcept { return distractors_.size(); }
+  /// Distractor d at peak intensity, placed with the camera pose at t = 0.
+  [[nodiscard]] const render::Emitter& distractor(std::size_t d) const { return distractors_.at(d); }
+  /// True when distractor d's intensity changes (flicker_hz > 0 and flicker_depth > 0).
+  [[nodiscard]] bool distractor_flickers(std::size_t d) const;
+  /// m_d(t) = I_d(t) / I_peak ∈ [1 − depth, 1] (1 for a steady light).
+  [[nodiscard]] double distractor_modulation(std::size_t d, double t_us) const;
   /// Backdrop sensor illuminance (lux), the uniform part of B.
   [[nodiscard]] double backdrop_lux() const noexcept;
   /// The renderer the scenario asks for (auto: analytic unless a texture is used).
