@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "evlink/core/error.hpp"
 #include "evlink/sim/scenario_loader.hpp"
+#include "evlink/testbed/files.hpp"
 #include "evlink/testbed/run.hpp"
 #include "evlink/testbed/sweep_runner.hpp"
 #include "progress.hpp"
@@ -67,11 +68,11 @@ int run_run(const RunOptions& o) {
   std::string joined;
   for (const std::string& s : overrides) joined += (joined.empty() ? "" : ";") + s;
   const std::string json = run_json(result, scenario.name);
-  write_text_file(out_dir + "/result.json", json + "\n");
+  testbed::write_file_atomically(out_dir + "/result.json", json + "\n");
   testbed::write_results(std::filesystem::path(out_dir) / "results.csv",
                          testbed::result_rows(result, scenario.name, "", joined));
   const std::string summary = run_summary(result);
-  write_text_file(out_dir + "/summary.txt", summary);
+  testbed::write_file_atomically(out_dir + "/summary.txt", summary);
   if (o.json) {
     std::cout << json << '\n';
   } else {

@@ -20,6 +20,7 @@
 #include "commands.hpp"
 #include "evlink/core/error.hpp"
 #include "evlink/sim/sweep.hpp"
+#include "evlink/testbed/files.hpp"
 #include "evlink/testbed/paper_tables.hpp"
 #include "evlink/testbed/report.hpp"
 #include "evlink/testbed/sweep_runner.hpp"
@@ -109,15 +110,15 @@ int run_sweep_command(const SweepCliOptions& o) {
   const std::filesystem::path runs_dir = std::filesystem::path(o.out_dir) / "runs";
   std::filesystem::create_directories(runs_dir);
   opt.on_run = [&](const sim::SweepRun& run, const testbed::RunResult& result) {
-    write_text_file((runs_dir / (file_safe(run.id) + ".json")).string(), run_json(result, run.id) + "\n");
+    testbed::write_file_atomically((runs_dir / (file_safe(run.id) + ".json")).string(), run_json(result, run.id) + "\n");
   };
   ProgressBar bar(!o.quiet);
   opt.progress = [&](const testbed::SweepProgress& p) {
-    const double f = p.todo == 0 ? 1.0 : static_cast<double>(p.done) / static_cast<double>(p.todo);
-    std::string what = std::to_string(p.done) + "/" + std::to_string(p.todo) + " runs";
+    const double f = p.to_run == 0 ? 1.0 : static_cast<double>(p.done) / static_cast<double>(p.to_run);
+    std::string what = std::to_string(p.done) + "/" + std::to_string(p.to_run) + " runs";
     if (p.skipped) what += " (" + std::to_string(p.skipped) + " already done)";
     if (p.failed) what += ", " + std::to_string(p.failed) + " failed";
-    if (p.done > 0 && p.done < p.todo) what += ", ETA " + ProgressBar::duration(p.eta_s);
+    if (p.done > 0 && p.done < p.to_run) what += ", ETA " + ProgressBar::duration(p.eta_s);
     if (!p.last_id.empty()) what += "  " + p.last_id;
     bar.update(f, what);
   };

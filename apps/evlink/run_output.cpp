@@ -2,8 +2,6 @@
 #include "run_output.hpp"
 
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include "evlink/core/error.hpp"
@@ -128,22 +126,6 @@ std::string run_summary(const testbed::RunResult& run) {
     out << line;
   }
   return out.str();
-}
-
-void write_text_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(path + ": cannot create");
-    out << text;
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw IoError(path + ": write failed");
-    }
-  }
-  std::filesystem::rename(tmp, path);
 }
 
 }  // namespace evlink::cli

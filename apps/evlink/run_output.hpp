@@ -12,7 +12,5 @@ namespace evlink::cli {
 [[nodiscard]] std::string run_json(const testbed::RunResult& run, const std::string& run_id);
 /// Sent and decoded text side by side per receiver, then a table of the scores.
 [[nodiscard]] std::string run_summary(const testbed::RunResult& run);
-/// Writes `text` to `path` atomically (temporary file + rename). Throws IoError.
-void write_text_file(const std::string& path, const std::string& text);
 
 }  // namespace evlink::cli

@@ -4,12 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "evlink/core/error.hpp"
+#include "evlink/testbed/files.hpp"
 #include "evlink/testbed/report.hpp"
 
 namespace evlink::testbed {
@@ -219,13 +219,7 @@ std::string paper_tables_markdown(const std::vector<ResultRow>& disk, const std:
 
 void replace_marked_section(const std::filesystem::path& file, const std::string& name, const std::string& text) {
   std::string content;
-  if (std::filesystem::exists(file)) {
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw IoError(file.string() + ": cannot open");
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    content = ss.str();
-  }
+  if (std::filesystem::exists(file)) content = read_whole_file(file);
   const std::string begin = "<!-- begin:" + name + " -->";
   const std::string end = "<!-- end:" + name + " -->";
   const std::size_t b = content.find(begin);
@@ -237,15 +231,7 @@ void replace_marked_section(const std::filesystem::path& file, const std::string
   } else {
     content.replace(b, e + end.size() - b, section);
   }
-  const std::filesystem::path tmp = file.string() + ".partial";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(tmp.string() + ": cannot create");
-    out << content;
-    out.flush();
-    if (!out) throw IoError(tmp.string() + ": write failed");
-  }
-  std::filesystem::rename(tmp, file);
+  write_file_atomically(file, content);
 }
 
 }  // namespace evlink::testbed

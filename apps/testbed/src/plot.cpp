@@ -7,7 +7,6 @@
 #include <fstream>
 #include <limits>
 #include <system_error>
-#include <unistd.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -16,37 +15,6 @@
 #include "evlink/core/error.hpp"
 
 namespace evlink::testbed {
-
-// ---------------------------------------------------------------------------------- file output
-
-void write_file_atomically(const std::filesystem::path& path, std::string_view bytes) {
-  std::error_code ec;
-  const std::filesystem::path parent = path.parent_path();
-  if (!parent.empty()) {
-    std::filesystem::create_directories(parent, ec);
-    if (ec) throw IoError(parent.string() + ": cannot create directory: " + ec.message());
-  }
-  // The pid keeps two processes writing the same report from sharing a temporary file.
-  std::filesystem::path tmp = path;
-  tmp += ".tmp-" + std::to_string(static_cast<long>(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(tmp.string() + ": cannot open for writing");
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::filesystem::remove(tmp, ec);
-      throw IoError(tmp.string() + ": write failed");
-    }
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw IoError(path.string() + ": cannot publish file: " + ec.message());
-  }
-}
 
 void write_png(const Image& image, const std::filesystem::path& path) {
   require(image.width > 0 && image.height > 0, "image", "width and height must be > 0 (px)");

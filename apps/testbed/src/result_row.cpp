@@ -3,12 +3,11 @@
 
 #include <charconv>
 #include <cstdio>
-#include <fstream>
 #include <functional>
-#include <sstream>
 #include <unordered_map>
 
 #include "evlink/core/error.hpp"
+#include "evlink/testbed/files.hpp"
 
 namespace evlink::testbed {
 
@@ -194,11 +193,7 @@ std::string column_value(const ResultRow& row, std::string_view column) {
 }
 
 std::vector<ResultRow> read_results_csv(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path.string() + ": cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text = read_whole_file(path);
   std::vector<ResultRow> rows;
   std::vector<std::string> header;
   std::size_t pos = 0;

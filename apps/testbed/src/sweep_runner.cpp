@@ -9,7 +9,6 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -18,18 +17,11 @@
 #include <thread>
 
 #include "evlink/core/error.hpp"
+#include "evlink/testbed/files.hpp"
 
 namespace evlink::testbed {
 
 namespace {
-
-std::string read_all(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw IoError(file.string() + ": cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 void write_fully(int fd, const std::string& data, const std::filesystem::path& file) {
   std::size_t off = 0;
@@ -80,7 +72,7 @@ std::vector<std::size_t> shard_runs(std::size_t n, int index, int count) {
 
 bool repair_results(const std::filesystem::path& file) {
   if (!std::filesystem::exists(file)) return false;
-  const std::string text = read_all(file);
+  const std::string text = read_whole_file(file);
   if (text.empty() || text.back() == '\n') return false;
   const std::size_t last = text.rfind('\n');
   std::filesystem::resize_file(file, last == std::string::npos ? 0 : last + 1);
@@ -108,20 +100,9 @@ void append_results(const std::filesystem::path& file, const std::vector<ResultR
 }
 
 void write_results(const std::filesystem::path& file, const std::vector<ResultRow>& rows) {
-  const std::filesystem::path tmp = file.string() + ".partial";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(tmp.string() + ": cannot create");
-    out << result_header() << '\n';
-    for (const ResultRow& r : rows) out << format_result_row(r) << '\n';
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw IoError(tmp.string() + ": write failed");
-    }
-  }
-  std::filesystem::rename(tmp, file);
+  std::string data = result_header() + "\n";
+  for (const ResultRow& r : rows) data += format_result_row(r) + "\n";
+  write_file_atomically(file, data);
 }
 
 bool same_outcome(const ResultRow& a, const ResultRow& b) {
@@ -167,13 +148,13 @@ SweepOutcome run_sweep(const sim::Sweep& sweep, const SweepOptions& options) {
 
   SweepOutcome outcome;
   outcome.total = sweep.runs.size();
-  std::vector<std::size_t> todo;
+  std::vector<std::size_t> to_run;
   for (std::size_t i : shard_runs(sweep.runs.size(), options.shard_index, options.shard_count)) {
     ++outcome.in_shard;
     if (done.count(sweep.runs[i].id)) {
       ++outcome.skipped;
     } else {
-      todo.push_back(i);
+      to_run.push_back(i);
     }
   }
 
@@ -182,7 +163,7 @@ SweepOutcome run_sweep(const sim::Sweep& sweep, const SweepOptions& options) {
   std::exception_ptr fatal;
   const auto t0 = std::chrono::steady_clock::now();
   SweepProgress progress;
-  progress.todo = todo.size();
+  progress.to_run = to_run.size();
   progress.skipped = outcome.skipped;
   if (options.progress) options.progress(progress);
 
@@ -196,8 +177,8 @@ SweepOutcome run_sweep(const sim::Sweep& sweep, const SweepOptions& options) {
         if (fatal) return;
       }
       const std::size_t k = next.fetch_add(1);
-      if (k >= todo.size()) return;
-      const sim::SweepRun& run = sweep.runs[todo[k]];
+      if (k >= to_run.size()) return;
+      const sim::SweepRun& run = sweep.runs[to_run[k]];
       std::vector<ResultRow> rows;
       std::optional<RunResult> result;
       bool failed = false;
@@ -233,12 +214,12 @@ SweepOutcome run_sweep(const sim::Sweep& sweep, const SweepOptions& options) {
       progress.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       // elapsed / done is the effective time per run with the jobs in parallel.
       progress.eta_s = progress.elapsed_s / static_cast<double>(progress.done) *
-                       static_cast<double>(progress.todo - progress.done);
+                       static_cast<double>(progress.to_run - progress.done);
       if (options.progress) options.progress(progress);
     }
   };
 
-  const int jobs = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options.jobs), std::max<std::size_t>(todo.size(), 1)));
+  const int jobs = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(options.jobs), std::max<std::size_t>(to_run.size(), 1)));
   if (jobs <= 1) {
     worker();
   } else {
@@ -282,12 +263,14 @@ Floor parse_floor(const std::string& text) {
 std::vector<std::string> check_floors(const std::vector<ResultRow>& rows, const std::vector<Floor>& floors) {
   std::vector<std::string> bad;
   for (const ResultRow& r : rows) {
+    bool floored = false;
+    for (const Floor& f : floors) floored = floored || f.tracker.empty() || f.tracker == r.tracker;
+    if (floored && r.status != "ok") {
+      bad.push_back(r.run_id + " " + r.tracker + ": " + r.status);  // once, whatever the floor count
+      continue;
+    }
     for (const Floor& f : floors) {
       if (!f.tracker.empty() && f.tracker != r.tracker) continue;
-      if (r.status != "ok") {
-        bad.push_back(r.run_id + " " + r.tracker + ": " + r.status);
-        continue;
-      }
       const double v = std::stod(column_value(r, f.column));
       const bool ok = lower_is_better(f.column) ? v <= f.value : v >= f.value;
       if (!ok) {

@@ -180,7 +180,9 @@ TEST(SweepRunner, AppendRepairAndAtomicWrite) {
   EXPECT_EQ(rows[1].run_id, "r2");
   write_results(dir / "w.csv", rows);
   EXPECT_EQ(slurp(dir / "w.csv"), slurp(dir / "r.csv"));
-  EXPECT_FALSE(fs::exists(dir / "w.csv.partial"));
+  std::size_t files = 0;  // r.csv and w.csv, no temporary left behind
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 2u);
 }
 
 TEST(SweepRunner, FloorsParseAndCatchLowScores) {
@@ -208,7 +210,7 @@ TEST(SweepRunner, FloorsParseAndCatchLowScores) {
   broken.status = "error: boom";
   const std::vector<Floor> floors = {f, parse_floor("bit_error_rate=0.01")};
   const std::vector<std::string> v = check_floors({good, bad, other, broken}, floors);
-  ASSERT_EQ(v.size(), 3u);  // b's accuracy, c's error under both floors (c: ekf not floored)
+  ASSERT_EQ(v.size(), 2u);  // b's accuracy, and c's error once though two floors apply to it
   EXPECT_NE(v[0].find("b gaukf: word_accuracy 0.9 < 0.95"), std::string::npos) << v[0];
   EXPECT_TRUE(check_floors({good}, floors).empty());
   bad.bit_error_rate = 0.02;

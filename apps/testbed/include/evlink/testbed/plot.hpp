@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "evlink/testbed/files.hpp"
+
 namespace evlink::testbed {
 
 /// An 8-bit BGR image, row-major (bgr.size() == width * height * 3).
@@ -23,10 +25,6 @@ struct Image {
   /// Pixel (x, y) as {b, g, r}; x in [0, width), y in [0, height).
   [[nodiscard]] const std::uint8_t* at(int x, int y) const { return bgr.data() + 3 * (static_cast<std::size_t>(y) * width + x); }
 };
-
-/// Writes bytes to `path` through a temporary file in the same directory and a rename, so a
-/// reader never sees a partial file. Creates the parent directory. Throws IoError.
-void write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
 
 /// Encodes an image as PNG and writes it atomically. Throws IoError (or ConfigError for an
 /// empty or inconsistent image).

@@ -26,7 +26,7 @@ namespace evlink::testbed {
 
 struct SweepProgress {
   std::size_t done = 0;        ///< runs finished in this invocation
-  std::size_t todo = 0;        ///< runs this invocation has to do
+  std::size_t to_run = 0;      ///< runs this invocation has to do
   std::size_t skipped = 0;     ///< runs already in results.csv
   std::size_t failed = 0;      ///< runs that threw
   double elapsed_s = 0.0;
