@@ -6,7 +6,11 @@
 // reported time is the sum over the stream's packets (manual time), and the counters give the
 // mean, p50, p99 and maximum per packet (µs) and the mean events per packet. On a shared machine
 // the wall-clock tail includes preemption, so the same percentiles of the thread's CPU time per
-// packet (CLOCK_THREAD_CPUTIME_ID, about 0.3 µs of call overhead) are reported as cpu_*.
+// packet (CLOCK_THREAD_CPUTIME_ID, about 0.3 µs of call overhead) are reported as cpu_*. CPU time
+// still carries the interrupts the thread absorbs (the 250 Hz timer tick, ~15–20 µs on this VM,
+// hits ~0.7 % of 28 µs packets), so floor_* gives the percentiles over packets of each packet's
+// smallest CPU time over all iterations: the cost of the packet itself. floor_p99 ≈ floor_p50 says
+// the tracker has no data-dependent tail; p99 − floor_p99 is the machine's.
 //
 //   ./build/bench/tracker_bench --benchmark_counters_tabular=true
 #include <algorithm>
@@ -90,11 +94,13 @@ void run_packets(benchmark::State& state, TrackerT& tracker) {
   std::vector<double> cpu_per_packet_us;
   per_packet_us.reserve(packets.size() * 16);
   cpu_per_packet_us.reserve(packets.size() * 16);
+  std::vector<double> min_cpu_us(packets.size(), 1e300);
   std::uint64_t events = 0;
   for (auto _ : state) {
     tracker.reset(init);
     double total_s = 0.0;
-    for (const BlobPacket& p : packets) {
+    for (std::size_t i = 0; i < packets.size(); ++i) {
+      const BlobPacket& p = packets[i];
       const double c0 = thread_cpu_us();
       const auto t0 = std::chrono::steady_clock::now();
       tracker.accept(p.events, p.t_end);
@@ -104,6 +110,7 @@ void run_packets(benchmark::State& state, TrackerT& tracker) {
       total_s += s;
       per_packet_us.push_back(s * 1e6);
       cpu_per_packet_us.push_back(c1 - c0);
+      min_cpu_us[i] = std::min(min_cpu_us[i], c1 - c0);
       events += p.events.size();
     }
     benchmark::DoNotOptimize(tracker.estimate());
@@ -111,6 +118,7 @@ void run_packets(benchmark::State& state, TrackerT& tracker) {
   }
   percentile_counters(state, per_packet_us, "");
   percentile_counters(state, cpu_per_packet_us, "cpu_");
+  percentile_counters(state, min_cpu_us, "floor_");
   state.counters["events_per_packet"] =
       static_cast<double>(stream.events.size()) / static_cast<double>(packets.size());
   state.SetItemsProcessed(static_cast<std::int64_t>(events));

@@ -20,8 +20,13 @@ namespace {
 // of the newer ones, and stopping avoids denormal arithmetic in a very long packet.
 constexpr double kNegligibleWeight = 1e-30;
 
-// Events sampled by the first (gate-placing) pass when trimming follows.
-constexpr std::size_t kTrimSample = 1024;
+// Events sampled by the first (gate-placing) pass when trimming follows. That pass only places the
+// trimming gate (mean and covariance of the events in the association gate): a few hundred events
+// fix a blob's centre to a small fraction of a pixel, and the trimming pass then visits every event.
+// 256 rather than 1024 takes 10 kb/s packets (~4000 events) from 1.33 to 1.06 visits per event
+// (tracker_bench: p50 27.9 → 23.0 µs), without changing any tracking metric of the tests by more
+// than their last digit.
+constexpr std::size_t kTrimSample = 256;
 
 }  // namespace
 
