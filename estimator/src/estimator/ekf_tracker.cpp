@@ -10,6 +10,8 @@
 #include "evlink/core/error.hpp"
 #include "evlink/estimator/manifold.hpp"
 
+#include "blob_ukf_common.hpp"  // max_eigenvalue_2x2
+
 namespace evlink::estimator {
 
 namespace {
@@ -19,9 +21,7 @@ using Mat3 = Eigen::Matrix3d;
 using Jacobian3 = Eigen::Matrix<double, 3, EkfTracker::kDim>;
 using Gain3t = Eigen::Matrix<double, 3, EkfTracker::kDim>;
 
-double max_eigenvalue_2x2(double a, double b, double d) noexcept {
-  return std::max(0.5 * (a + d) + std::hypot(0.5 * (a - d), b), 0.0);
-}
+using detail::max_eigenvalue_2x2;
 
 }  // namespace
 

@@ -5,15 +5,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "blob_ukf_common.hpp"
+
 namespace evlink::estimator {
-
-namespace {
-
-double max_eigenvalue_2x2(double a, double b, double d) noexcept {
-  return std::max(0.5 * (a + d) + std::hypot(0.5 * (a - d), b), 0.0);
-}
-
-}  // namespace
 
 EuclideanUkf::EuclideanUkf(const Config& config)
     : config_(config), core_(config.sigma_points), measurer_(config.measurement) {
@@ -42,45 +36,21 @@ void EuclideanUkf::reset(const BlobEstimate& initial) {
   initialised_ = true;
   failed_ = !x_.allFinite() || !(P_.diagonal().minCoeff() > 0.0);
   unsupported_ = 0;
-  minor_history_count_ = 0;
+  minor_history_.clear();
   nonpositive_sigma_ = 0;
   stats_ = TrackerStats{};
 }
 
-BlobCovariance EuclideanUkf::process_noise(double dt) const noexcept {
-  const double dt2 = dt * dt;
-  const double dt3 = dt2 * dt;
-  BlobCovariance Q = BlobCovariance::Zero();
-  const double qa = config_.acceleration_noise_psd;
-  for (int axis = 0; axis < 2; ++axis) {
-    const int p = kStateX + axis;
-    const int v = kStateVx + axis;
-    Q(p, p) = qa * dt3 / 3.0;
-    Q(p, v) = Q(v, p) = qa * dt2 / 2.0;
-    Q(v, v) = qa * dt;
-  }
-  Q(kStateAxis1, kStateAxis1) = config_.log_axis_noise_psd * dt * x_(kStateAxis1) * x_(kStateAxis1);
-  Q(kStateAxis2, kStateAxis2) = config_.log_axis_noise_psd * dt * x_(kStateAxis2) * x_(kStateAxis2);
-  const double qw = config_.angular_acceleration_noise_psd;
-  Q(kStateTheta, kStateTheta) = config_.orientation_noise_psd * dt + qw * dt3 / 3.0;
-  Q(kStateTheta, kStateOmega) = Q(kStateOmega, kStateTheta) = qw * dt2 / 2.0;
-  Q(kStateOmega, kStateOmega) = qw * dt;
-  return Q;
-}
-
 double EuclideanUkf::minor_axis_trend() const noexcept {
-  if (minor_history_count_ < 2) return 0.0;
-  const double d = config_.minor_axis_trend_gain * (minor_history_[1] - minor_history_[0]);
-  const double limit = config_.minor_axis_trend_limit * std::abs(minor_history_[1]);
+  if (!minor_history_.ready()) return 0.0;
+  const double d = config_.minor_axis_trend_gain * minor_history_.delta();
+  const double limit = config_.minor_axis_trend_limit * std::abs(minor_history_.last());
   return std::clamp(d, -limit, limit);
 }
 
 void EuclideanUkf::accept(EventSpan packet, TimeUs t_end) {
   if (!initialised_) throw std::logic_error("EuclideanUkf::accept() called before reset()");
-  if (t_end < t_) {
-    throw std::out_of_range("EuclideanUkf::accept(): packet end " + std::to_string(t_end) +
-                            " us precedes the track time " + std::to_string(t_) + " us");
-  }
+  detail::check_packet_end("EuclideanUkf", t_end, t_);
   const double dt = static_cast<double>(t_end - t_) * 1e-6;
   BlobState x = x_;
   BlobCovariance P = P_;
@@ -91,35 +61,16 @@ void EuclideanUkf::accept(EventSpan packet, TimeUs t_end) {
   if (ok && (dt > 0.0 || trend != 0.0)) {
     const auto f = [dt, trend, &nonpositive](const BlobState& s) -> BlobState {
       if (s(kStateAxis1) <= 0.0 || s(kStateAxis2) <= 0.0) ++nonpositive;
-      BlobState o = s;
-      o(kStateX) += s(kStateVx) * dt;
-      o(kStateY) += s(kStateVy) * dt;
+      BlobState o = detail::blob_advance(s, dt);  // θ not wrapped
       o(kStateAxis1) += trend;
       o(kStateAxis2) += trend;
-      o(kStateTheta) += s(kStateOmega) * dt;  // not wrapped
       return o;
     };
-    ok = core_.predict(space_, f, process_noise(dt), x, P);
+    ok = core_.predict(space_, f, detail::blob_process_noise(config_, dt, x_(kStateAxis1), x_(kStateAxis2)), x, P);
   }
 
-  EventGate gate;
-  gate.centre_px = Eigen::Vector2d(x(kStateX), x(kStateY));
-  gate.velocity_px_per_s = Eigen::Vector2d(x(kStateVx), x(kStateVy));
-  {
-    const double l1 = x(kStateAxis1) * x(kStateAxis1);
-    const double l2 = x(kStateAxis2) * x(kStateAxis2);
-    const double c = std::cos(x(kStateTheta));
-    const double s = std::sin(x(kStateTheta));
-    Eigen::Matrix2d g;
-    g(0, 0) = l1 * c * c + l2 * s * s;
-    g(1, 1) = l1 * s * s + l2 * c * c;
-    g(0, 1) = g(1, 0) = (l1 - l2) * c * s;
-    g += P.topLeftCorner<2, 2>();
-    g.diagonal().array() += config_.event_gate_floor_px * config_.event_gate_floor_px;
-    gate.information = g.ldlt().solve(Eigen::Matrix2d::Identity());
-    gate.chi2 = config_.event_gate_chi2;
-    if (!gate.information.allFinite()) gate.information.setZero();
-  }
+  const EventGate gate = detail::blob_event_gate(config_, x, P, x(kStateAxis1) * x(kStateAxis1),
+                                                 x(kStateAxis2) * x(kStateAxis2));
   const BlobMeasurement m = measurer_.measure(packet, t_end, &gate);  // throws before any commit
 
   ++stats_.packets;
@@ -174,12 +125,10 @@ void EuclideanUkf::accept(EventSpan packet, TimeUs t_end) {
   if (updated) {
     ++stats_.updates;
     unsupported_ = 0;
-    minor_history_[0] = minor_history_[1];
-    minor_history_[1] = std::min(x_(kStateAxis1), x_(kStateAxis2));
-    minor_history_count_ = std::min(minor_history_count_ + 1, 2);
+    minor_history_.updated(std::min(x_(kStateAxis1), x_(kStateAxis2)));
   } else {
     ++unsupported_;
-    minor_history_count_ = 0;
+    minor_history_.clear();
   }
 }
 
@@ -191,22 +140,15 @@ BlobEstimate EuclideanUkf::estimate() const noexcept {
 
 BlobEstimate EuclideanUkf::predict(TimeUs t) const noexcept {
   const double dt = static_cast<double>(t - t_) * 1e-6;
-  BlobCovariance F = BlobCovariance::Identity();
-  F(kStateX, kStateVx) = F(kStateY, kStateVy) = F(kStateTheta, kStateOmega) = dt;
-  BlobState xp = x_;
-  xp(kStateX) += x_(kStateVx) * dt;
-  xp(kStateY) += x_(kStateVy) * dt;
-  xp(kStateTheta) += x_(kStateOmega) * dt;
-  const BlobCovariance Pp = F * P_ * F.transpose() + process_noise(std::abs(dt));
+  const BlobState xp = detail::blob_advance(x_, dt);
+  const BlobCovariance Pp = detail::blob_advance_covariance(P_, dt) +
+                            detail::blob_process_noise(config_, std::abs(dt), x_(kStateAxis1), x_(kStateAxis2));
   const bool positive = x_(kStateAxis1) > 0.0 && x_(kStateAxis2) > 0.0;
   return blob_estimate_from(xp, Pp, t, kTwoPi, initialised_ && !failed_ && positive);
 }
 
 bool EuclideanUkf::lost() const noexcept {
-  if (!initialised_ || failed_) return true;
-  if (unsupported_ >= config_.max_unsupported_packets) return true;
-  const double var = max_eigenvalue_2x2(P_(kStateX, kStateX), P_(kStateX, kStateY), P_(kStateY, kStateY));
-  return var > config_.max_position_std_px * config_.max_position_std_px;
+  return detail::blob_track_lost(config_, initialised_ && !failed_, unsupported_, P_);
 }
 
 }  // namespace evlink::estimator

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "blob_ukf_common.hpp"
+
 namespace evlink::estimator {
 
 namespace {
@@ -12,12 +14,83 @@ namespace {
 bool finite_nonneg(double v) { return std::isfinite(v) && v >= 0.0; }
 bool finite_pos(double v) { return std::isfinite(v) && v > 0.0; }
 
-// Largest eigenvalue of a symmetric 2×2 block, clamped at 0.
+}  // namespace
+
+namespace detail {
+
 double max_eigenvalue_2x2(double a, double b, double d) noexcept {
   return std::max(0.5 * (a + d) + std::hypot(0.5 * (a - d), b), 0.0);
 }
 
-}  // namespace
+BlobCovariance blob_process_noise(const BlobUkfConfig& c, double dt, double axis_scale1, double axis_scale2) noexcept {
+  const double dt2 = dt * dt;
+  const double dt3 = dt2 * dt;
+  BlobCovariance Q = BlobCovariance::Zero();
+  const double qa = c.acceleration_noise_psd;
+  for (int axis = 0; axis < 2; ++axis) {
+    const int p = kStateX + axis;
+    const int v = kStateVx + axis;
+    Q(p, p) = qa * dt3 / 3.0;
+    Q(p, v) = Q(v, p) = qa * dt2 / 2.0;
+    Q(v, v) = qa * dt;
+  }
+  Q(kStateAxis1, kStateAxis1) = c.log_axis_noise_psd * dt * axis_scale1 * axis_scale1;
+  Q(kStateAxis2, kStateAxis2) = c.log_axis_noise_psd * dt * axis_scale2 * axis_scale2;
+  const double qw = c.angular_acceleration_noise_psd;
+  Q(kStateTheta, kStateTheta) = c.orientation_noise_psd * dt + qw * dt3 / 3.0;
+  Q(kStateTheta, kStateOmega) = Q(kStateOmega, kStateTheta) = qw * dt2 / 2.0;
+  Q(kStateOmega, kStateOmega) = qw * dt;
+  return Q;
+}
+
+BlobState blob_advance(const BlobState& x, double dt) noexcept {
+  BlobState o = x;
+  o(kStateX) += x(kStateVx) * dt;
+  o(kStateY) += x(kStateVy) * dt;
+  o(kStateTheta) += x(kStateOmega) * dt;
+  return o;
+}
+
+BlobCovariance blob_advance_covariance(const BlobCovariance& P, double dt) noexcept {
+  BlobCovariance F = BlobCovariance::Identity();
+  F(kStateX, kStateVx) = F(kStateY, kStateVy) = F(kStateTheta, kStateOmega) = dt;
+  return F * P * F.transpose();
+}
+
+EventGate blob_event_gate(const BlobUkfConfig& c, const BlobState& x, const BlobCovariance& P, double l1,
+                          double l2) noexcept {
+  EventGate out;
+  out.centre_px = Eigen::Vector2d(x(kStateX), x(kStateY));
+  out.velocity_px_per_s = Eigen::Vector2d(x(kStateVx), x(kStateVy));
+  const double cs = std::cos(x(kStateTheta));
+  const double sn = std::sin(x(kStateTheta));
+  Eigen::Matrix2d g;
+  g(0, 0) = l1 * cs * cs + l2 * sn * sn;
+  g(1, 1) = l1 * sn * sn + l2 * cs * cs;
+  g(0, 1) = g(1, 0) = (l1 - l2) * cs * sn;
+  g += P.topLeftCorner<2, 2>();
+  g.diagonal().array() += c.event_gate_floor_px * c.event_gate_floor_px;
+  out.information = g.ldlt().solve(Eigen::Matrix2d::Identity());
+  out.chi2 = c.event_gate_chi2;
+  if (!out.information.allFinite()) out.information.setZero();  // degenerate: accept all
+  return out;
+}
+
+void check_packet_end(const char* tracker, TimeUs t_end, TimeUs track_t) {
+  if (t_end < track_t) {
+    throw std::out_of_range(std::string(tracker) + "::accept(): packet end " + std::to_string(t_end) +
+                            " us precedes the track time " + std::to_string(track_t) + " us");
+  }
+}
+
+bool blob_track_lost(const BlobUkfConfig& c, bool usable, int unsupported_packets, const BlobCovariance& P) noexcept {
+  if (!usable) return true;
+  if (unsupported_packets >= c.max_unsupported_packets) return true;
+  const double var = max_eigenvalue_2x2(P(kStateX, kStateX), P(kStateX, kStateY), P(kStateY, kStateY));
+  return var > c.max_position_std_px * c.max_position_std_px;
+}
+
+}  // namespace detail
 
 void BlobUkfConfig::validate() const {
   require(finite_nonneg(acceleration_noise_psd), "acceleration_noise_psd", "must be finite and >= 0 (px^2/s^3)");
@@ -61,7 +134,7 @@ BlobEstimate blob_estimate_from(const BlobState& x, const BlobCovariance& P, Tim
   e.semi_minor = std::max(minor, kTinyAxis);
   e.semi_major = std::max(major, e.semi_minor);
   e.theta = wrap_period(theta, orientation_period_rad);
-  e.position_std = std::sqrt(max_eigenvalue_2x2(P(kStateX, kStateX), P(kStateX, kStateY), P(kStateY, kStateY)));
+  e.position_std = std::sqrt(detail::max_eigenvalue_2x2(P(kStateX, kStateX), P(kStateX, kStateY), P(kStateY, kStateY)));
   e.valid = valid && x.allFinite() && P.allFinite();
   return e;
 }
@@ -97,35 +170,14 @@ void GaUkf::reset(const BlobEstimate& initial) {
   initialised_ = true;
   failed_ = !x_.allFinite();
   unsupported_ = 0;
-  minor_history_count_ = 0;
+  minor_history_.clear();
   last_chi2_ = 0.0;
   last_measurement_ = BlobMeasurement{};
   stats_ = TrackerStats{};
 }
 
-BlobCovariance GaUkf::process_noise(double dt) const noexcept {
-  const double dt2 = dt * dt;
-  const double dt3 = dt2 * dt;
-  BlobCovariance Q = BlobCovariance::Zero();
-  const double qa = config_.acceleration_noise_psd;
-  for (int axis = 0; axis < 2; ++axis) {
-    const int p = kStateX + axis;
-    const int v = kStateVx + axis;
-    Q(p, p) = qa * dt3 / 3.0;
-    Q(p, v) = Q(v, p) = qa * dt2 / 2.0;
-    Q(v, v) = qa * dt;
-  }
-  Q(kStateAxis1, kStateAxis1) = Q(kStateAxis2, kStateAxis2) = config_.log_axis_noise_psd * dt;
-  const double qw = config_.angular_acceleration_noise_psd;
-  Q(kStateTheta, kStateTheta) = config_.orientation_noise_psd * dt + qw * dt3 / 3.0;
-  Q(kStateTheta, kStateOmega) = Q(kStateOmega, kStateTheta) = qw * dt2 / 2.0;
-  Q(kStateOmega, kStateOmega) = qw * dt;
-  return Q;
-}
-
 double GaUkf::minor_axis_trend() const noexcept {
-  if (minor_history_count_ < 2) return 0.0;
-  const double d = config_.minor_axis_trend_gain * (minor_history_[1] - minor_history_[0]);
+  const double d = config_.minor_axis_trend_gain * minor_history_.delta();
   return std::clamp(d, -config_.minor_axis_trend_limit, config_.minor_axis_trend_limit);
 }
 
@@ -142,10 +194,7 @@ void GaUkf::cap_orientation_variance(BlobCovariance& P) const noexcept {
 
 void GaUkf::accept(EventSpan packet, TimeUs t_end) {
   if (!initialised_) throw std::logic_error("GaUkf::accept() called before reset()");
-  if (t_end < t_) {
-    throw std::out_of_range("GaUkf::accept(): packet end " + std::to_string(t_end) +
-                            " us precedes the track time " + std::to_string(t_) + " us");
-  }
+  detail::check_packet_end("GaUkf", t_end, t_);
   const double dt = static_cast<double>(t_end - t_) * 1e-6;
   BlobState x = x_;
   BlobCovariance P = P_;
@@ -156,37 +205,18 @@ void GaUkf::accept(EventSpan packet, TimeUs t_end) {
   if (ok && (dt > 0.0 || trend != 0.0)) {
     const BlobStateManifold& space = space_;
     const auto f = [dt, trend, &space](const BlobState& s) -> BlobState {
-      BlobState o = s;
-      o(kStateX) += s(kStateVx) * dt;
-      o(kStateY) += s(kStateVy) * dt;
+      BlobState o = detail::blob_advance(s, dt);
       o(kStateAxis1) += trend;
       o(kStateAxis2) += trend;
-      o(kStateTheta) += s(kStateOmega) * dt;
       return space.normalised(o);
     };
-    ok = core_.predict(space_, f, process_noise(dt), x, P);
+    ok = core_.predict(space_, f, detail::blob_process_noise(config_, dt, 1.0, 1.0), x, P);
     if (ok) cap_orientation_variance(P);
   }
 
   // Measure (eqs. 11-12), using only events near the predicted blob.
-  EventGate gate;
-  gate.centre_px = Eigen::Vector2d(x(kStateX), x(kStateY));
-  gate.velocity_px_per_s = Eigen::Vector2d(x(kStateVx), x(kStateVy));
-  {
-    const double l1 = std::exp(2.0 * x(kStateAxis1));
-    const double l2 = std::exp(2.0 * x(kStateAxis2));
-    const double c = std::cos(x(kStateTheta));
-    const double s = std::sin(x(kStateTheta));
-    Eigen::Matrix2d g;
-    g(0, 0) = l1 * c * c + l2 * s * s;
-    g(1, 1) = l1 * s * s + l2 * c * c;
-    g(0, 1) = g(1, 0) = (l1 - l2) * c * s;
-    g += P.topLeftCorner<2, 2>();
-    g.diagonal().array() += config_.event_gate_floor_px * config_.event_gate_floor_px;
-    gate.information = g.ldlt().solve(Eigen::Matrix2d::Identity());
-    gate.chi2 = config_.event_gate_chi2;
-    if (!gate.information.allFinite()) gate.information.setZero();  // degenerate: accept all
-  }
+  const EventGate gate =
+      detail::blob_event_gate(config_, x, P, std::exp(2.0 * x(kStateAxis1)), std::exp(2.0 * x(kStateAxis2)));
   const BlobMeasurement m = measurer_.measure(packet, t_end, &gate);  // throws before any commit
 
   ++stats_.packets;
@@ -257,12 +287,10 @@ void GaUkf::accept(EventSpan packet, TimeUs t_end) {
   if (updated) {
     ++stats_.updates;
     unsupported_ = 0;
-    minor_history_[0] = minor_history_[1];
-    minor_history_[1] = std::min(x_(kStateAxis1), x_(kStateAxis2));
-    minor_history_count_ = std::min(minor_history_count_ + 1, 2);
+    minor_history_.updated(std::min(x_(kStateAxis1), x_(kStateAxis2)));
   } else {
     ++unsupported_;
-    minor_history_count_ = 0;
+    minor_history_.clear();
   }
 }
 
@@ -275,23 +303,16 @@ BlobEstimate GaUkf::estimate() const noexcept {
 
 BlobEstimate GaUkf::predict(TimeUs t) const noexcept {
   const double dt = static_cast<double>(t - t_) * 1e-6;
-  BlobCovariance F = BlobCovariance::Identity();
-  F(kStateX, kStateVx) = F(kStateY, kStateVy) = F(kStateTheta, kStateOmega) = dt;
-  BlobState xp = x_;
-  xp(kStateX) += x_(kStateVx) * dt;
-  xp(kStateY) += x_(kStateVy) * dt;
-  xp(kStateTheta) += x_(kStateOmega) * dt;
+  BlobState xp = detail::blob_advance(x_, dt);
   xp(kStateAxis1) = std::exp(x_(kStateAxis1));
   xp(kStateAxis2) = std::exp(x_(kStateAxis2));
-  const BlobCovariance Pp = F * P_ * F.transpose() + process_noise(std::abs(dt));
+  const BlobCovariance Pp =
+      detail::blob_advance_covariance(P_, dt) + detail::blob_process_noise(config_, std::abs(dt), 1.0, 1.0);
   return blob_estimate_from(xp, Pp, t, space_.period(), initialised_ && !failed_);
 }
 
 bool GaUkf::lost() const noexcept {
-  if (!initialised_ || failed_) return true;
-  if (unsupported_ >= config_.max_unsupported_packets) return true;
-  const double var = max_eigenvalue_2x2(P_(kStateX, kStateX), P_(kStateX, kStateY), P_(kStateY, kStateY));
-  return var > config_.max_position_std_px * config_.max_position_std_px;
+  return detail::blob_track_lost(config_, initialised_ && !failed_, unsupported_, P_);
 }
 
 }  // namespace evlink::estimator

@@ -55,7 +55,6 @@ class EuclideanUkf final : public Tracker {
   [[nodiscard]] std::uint64_t nonpositive_axis_sigma_points() const noexcept { return nonpositive_sigma_; }
 
  private:
-  [[nodiscard]] BlobCovariance process_noise(double dt_s) const noexcept;
   [[nodiscard]] double minor_axis_trend() const noexcept;
 
   Config config_;
@@ -69,8 +68,7 @@ class EuclideanUkf final : public Tracker {
   bool initialised_ = false;
   bool failed_ = false;
   int unsupported_ = 0;
-  double minor_history_[2] = {0.0, 0.0};  // minor axis (px) of the two previous updated posteriors
-  int minor_history_count_ = 0;
+  MinorAxisHistory minor_history_;  // minor axis (px) of the two previous updated posteriors
   std::uint64_t nonpositive_sigma_ = 0;
   TrackerStats stats_{};
 };

@@ -269,6 +269,26 @@ struct BlobUkfConfig {
   void validate() const;
 };
 
+/// The minor axis of the two previous updated posteriors (the process model's δλ_minor trend:
+/// the difference of the last two, paper eq. 9). A packet without an update breaks the chain.
+class MinorAxisHistory {
+ public:
+  void clear() noexcept { count_ = 0; }
+  void updated(double minor) noexcept {
+    v_[0] = v_[1];
+    v_[1] = minor;
+    count_ = count_ < 2 ? count_ + 1 : 2;
+  }
+  /// Last minus previous, 0 without two updates in a row.
+  [[nodiscard]] double delta() const noexcept { return count_ < 2 ? 0.0 : v_[1] - v_[0]; }
+  [[nodiscard]] bool ready() const noexcept { return count_ >= 2; }
+  [[nodiscard]] double last() const noexcept { return v_[1]; }
+
+ private:
+  double v_[2] = {0.0, 0.0};
+  int count_ = 0;
+};
+
 /// The GA-UKF tracker (see the file comment).
 class GaUkf final : public Tracker {
  public:
@@ -296,7 +316,6 @@ class GaUkf final : public Tracker {
   [[nodiscard]] double last_innovation_chi2() const noexcept { return last_chi2_; }
 
  private:
-  [[nodiscard]] BlobCovariance process_noise(double dt_s) const noexcept;
   [[nodiscard]] double minor_axis_trend() const noexcept;
   void cap_orientation_variance(BlobCovariance& P) const noexcept;
 
@@ -311,8 +330,7 @@ class GaUkf final : public Tracker {
   bool initialised_ = false;
   bool failed_ = false;
   int unsupported_ = 0;
-  double minor_history_[2] = {0.0, 0.0};  // log minor axis of the two previous updated posteriors
-  int minor_history_count_ = 0;
+  MinorAxisHistory minor_history_;  // log minor axis of the two previous updated posteriors
   double last_chi2_ = 0.0;
   BlobMeasurement last_measurement_{};
   TrackerStats stats_{};
