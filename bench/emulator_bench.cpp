@@ -10,6 +10,8 @@
 //  bm_paper_disk_10k/0    the same through the scenario layer: scenarios/paper/disk.yaml at
 //                         10,000 px/s and 10 kbit/s (rendered footprint stencils, 2 µs ramps),
 //                         via sim::SceneSource; /1 with the speed option max_ramp_relaxation = 0.2.
+//  bm_ego_motion_keyframe scenarios/paper/ego_motion.yaml (camera panning before a textured wall)
+//                         through the KeyframeEmulator: the real-time factor of a moving background.
 // Counters: rtf = real-time factor per CPU second (simulated s per CPU s), sim_us the same in µs.
 //
 // Extra mode for the memory check (no Google Benchmark):
@@ -34,6 +36,8 @@
 #include <filesystem>
 
 #include "evlink/sim/emulator/dense_emulator.hpp"
+#include "evlink/sim/emulator/emulator.hpp"
+#include "evlink/sim/emulator/keyframe_emulator.hpp"
 #include "evlink/sim/scenario_loader.hpp"
 #include "evlink/sim/scene.hpp"
 #include "evlink/sim/scene_source.hpp"
@@ -152,6 +156,22 @@ void bm_paper_disk_10k(benchmark::State& state) {
   run_chunks(state, emu, 100'000);
 }
 BENCHMARK(bm_paper_disk_10k)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// Camera ego-motion: scenarios/paper/ego_motion.yaml (1280×720, 15°/s pan and 0.2 m/s drift before a
+// textured wall) through make_emulator → KeyframeEmulator; every pixel is integrated per key frame.
+void bm_ego_motion_keyframe(benchmark::State& state) {
+  evlink::sim::Scenario s =
+      evlink::sim::load_scenario(std::filesystem::path(EVLINK_SOURCE_DIR) / "scenarios/paper/ego_motion.yaml");
+  s.duration_us = 2'000'000;
+  s.render.max_aperture_samples = 2;  // the reference image is rendered once, at set-up
+  const evlink::sim::Scene scene(s);
+  const evlink::sim::SceneSource src(scene);
+  const std::unique_ptr<EventEmulator> emu = make_emulator(EmulatorConfig::evk4(), src);
+  state.counters["keyframes_per_ms"] =
+      static_cast<double>(dynamic_cast<const KeyframeEmulator&>(*emu).keyframes_per_window());
+  run_chunks(state, *emu, 10'000);
+}
+BENCHMARK(bm_ego_motion_keyframe)->Unit(benchmark::kMillisecond);
 
 struct PaperDiskSource {
   evlink::sim::Scene scene;

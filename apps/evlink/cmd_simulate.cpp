@@ -30,7 +30,7 @@
 #include "commands.hpp"
 #include "evlink/core/error.hpp"
 #include "evlink/fileio/open.hpp"
-#include "evlink/sim/emulator/sparse_emulator.hpp"
+#include "evlink/sim/emulator/emulator.hpp"
 #include "evlink/sim/ground_truth.hpp"
 #include "evlink/sim/scenario_loader.hpp"
 #include "evlink/sim/scene.hpp"
@@ -111,7 +111,8 @@ void run_simulate(const SimulateOptions& opt) {
 
   const sim::Scene scene(scenario);
   const sim::SceneSource source(scene);
-  sim::emulator::SparseEmulator emu(scenario.emulator_config, source);
+  const std::unique_ptr<sim::emulator::EventEmulator> emulator = sim::emulator::make_emulator(scenario.emulator_config, source);
+  sim::emulator::EventEmulator& emu = *emulator;
   const Geometry geometry = source.geometry();
   std::unique_ptr<io::EventWriter> writer = fileio::open_writer(opt.output, format, geometry);
 

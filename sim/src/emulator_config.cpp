@@ -143,6 +143,9 @@ void validate(const EmulatorConfig& c) {
   require(c.max_pieces >= 1 && c.max_pieces <= 4096, "max_pieces", "must lie in [1, 4096] (pieces per step)");
   require(std::isfinite(c.max_ramp_relaxation) && c.max_ramp_relaxation >= 0.0 && c.max_ramp_relaxation <= 1.0,
           "max_ramp_relaxation", "must lie in [0, 1] (k_max × ramp duration)");
+  positive(c.keyframe_max_motion_px, "keyframe_max_motion_px", "px");
+  require(std::isfinite(c.keyframe_min_us) && c.keyframe_min_us >= 1.0, "keyframe_min_us",
+          "must be finite and >= 1 (µs)");
 }
 
 }  // namespace evlink::sim::emulator

@@ -76,7 +76,6 @@ void DenseEmulator::generate(TimeUs t_end_us, const EventSink& sink) {
 
 void DenseEmulator::run_window(TimeUs w0_us, TimeUs w1_us, const EventSink& sink) {
   RawEventBuffer& out = output_.buffer();
-  const PixelConfig& pc = config_.pixel;
   for (long long n = 0; n < steps_per_window_; ++n) {
     const double t1 = (n + 1 == steps_per_window_) ? static_cast<double>(w1_us)
                                                    : static_cast<double>(w0_us) + step_us_ * static_cast<double>(n + 1);
@@ -94,26 +93,12 @@ void DenseEmulator::run_window(TimeUs w0_us, TimeUs w1_us, const EventSink& sink
         const double i0 = lux_[r];
         const double t0 = s.t;
         // v2e-style noise: one Bernoulli trial per pixel and frame.
-        const double leak = noise_.leak_rate_hz(index);
-        const double shot = noise_.shot_rate_hz(index, i0);
-        const double hot = noise_.hot_rate_hz(index);
-        const double p = (leak + shot + hot) * step_us_ * 1e-6;
-        if (p > 0.0 && hash_uniform(pc.seed, PixelModel::kStreamDenseNoise, index, 3 * frame_) < p) {
-          const double tn = t0 + (t1 - t0) * hash_uniform(pc.seed, PixelModel::kStreamDenseNoise, index, 3 * frame_ + 1);
-          const double pick = hash_uniform(pc.seed, PixelModel::kStreamDenseNoise, index, 3 * frame_ + 2);
-          const double in = i0 + (lux - i0) * (tn - t0) / (t1 - t0);
-          model_.step(s, index, tn, i0, in, out);
-          EventKind kind = EventKind::kHot;
-          bool on = pick < 0.5;
-          const double q = pick * (leak + shot + hot);
-          if (q < leak) {
-            kind = EventKind::kLeak;
-            on = true;
-          } else if (q < leak + shot) {
-            kind = EventKind::kShot;
-            on = (q - leak) / shot < pc.shot_on_fraction;
-          }
-          if (!model_.noise(s, index, kind, on, false, out)) ++stats_.noise_blind;
+        const NoiseField::FrameTrial noise =
+            noise_.frame_trial(index, i0, t0, t1, PixelModel::kStreamDenseNoise, frame_);
+        if (noise.hit) {
+          const double in = i0 + (lux - i0) * (noise.t_us - t0) / (t1 - t0);
+          model_.step(s, index, noise.t_us, i0, in, out);
+          if (!model_.noise(s, index, noise.kind, noise.on, false, out)) ++stats_.noise_blind;
           model_.step(s, index, t1, in, lux, out);
         } else {
           model_.step(s, index, t1, i0, lux, out);

@@ -74,6 +74,43 @@ double NoiseField::shot_rate_hz(std::uint32_t index, double lux) const noexcept 
   return mean * std::pow(10.0, config_.shot_spread_decades * n);
 }
 
+NoiseField::FrameTrial NoiseField::frame_trial(std::uint32_t index, double lux, double t0_us, double t1_us,
+                                               std::uint64_t stream, std::uint64_t draw) const noexcept {
+  FrameTrial out;
+  const bool table = !leak_hz_.empty();
+  const double leak = table ? leak_hz_[index] : leak_rate_hz(index);
+  const double shot = table ? emulator::shot_rate_hz(config_, lux) * shot_scale_[index] : shot_rate_hz(index, lux);
+  const double rate = leak + shot + (table ? hot_hz_[index] : hot_rate_hz(index));
+  const double p = std::min(1.0, rate * (t1_us - t0_us) * 1e-6);
+  if (!(p > 0.0) || !(hash_uniform(config_.seed, stream, index, 3 * draw) < p)) return out;
+  out.hit = true;
+  out.t_us = t0_us + (t1_us - t0_us) * hash_uniform(config_.seed, stream, index, 3 * draw + 1);
+  const double pick = hash_uniform(config_.seed, stream, index, 3 * draw + 2);
+  const double q = pick * rate;
+  out.kind = EventKind::kHot;
+  out.on = pick < 0.5;
+  if (q < leak) {
+    out.kind = EventKind::kLeak;
+    out.on = true;
+  } else if (q < leak + shot) {
+    out.kind = EventKind::kShot;
+    out.on = (q - leak) / shot < config_.shot_on_fraction;
+  }
+  return out;
+}
+
+void NoiseField::tabulate_rates() {
+  const std::size_t n = static_cast<std::size_t>(geometry_.width) * geometry_.height;
+  leak_hz_.resize(n);
+  shot_scale_.resize(n);
+  hot_hz_.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    leak_hz_[i] = leak_rate_hz(i);
+    shot_scale_[i] = std::pow(10.0, config_.shot_spread_decades * hash_normal(config_.seed, PixelModel::kStreamShot, i));
+    hot_hz_[i] = hot_rate_hz(i);
+  }
+}
+
 double NoiseField::hot_rate_hz(std::uint32_t index) const noexcept {
   if (config_.hot_pixel_fraction <= 0.0 || config_.hot_pixel_rate_hz <= 0.0) return 0.0;
   return hash_uniform(config_.seed, PixelModel::kStreamHot, index) < config_.hot_pixel_fraction

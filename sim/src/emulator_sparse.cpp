@@ -43,6 +43,11 @@ bool same_sample(const TransmitterSample& a, const TransmitterSample& b) noexcep
 Geometry checked_geometry(const IrradianceSource& source) {
   const Geometry g = source.geometry();
   require(g.known(), "source.geometry", "width and height must be > 0 (px)");
+  // Free pixels are solved in closed form under a constant B: a moving background would be
+  // silently frozen. make_emulator() takes such a source to the KeyframeEmulator.
+  require(!source.background_dynamic(), "source.background",
+          "moves (camera ego-motion); the sparse emulator needs a static background: use make_emulator / "
+          "KeyframeEmulator");
   return g;
 }
 

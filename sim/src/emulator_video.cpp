@@ -47,35 +47,18 @@ void VideoEmulator::check_frame(std::span<const float> lux) const {
 void VideoEmulator::add_frame(std::span<const float> lux, double t_us, const EventSink& sink) {
   check_frame(lux);
   require(std::isfinite(t_us) && t_us > t_last_, "frame time", "must increase from frame to frame (µs)");
-  const PixelConfig& pc = config_.pixel;
   RawEventBuffer& out = output_.buffer();
   const double t0 = t_last_;
-  const double dt_s = (t_us - t0) * 1e-6;
   ++frame_;
   for (std::uint32_t index = 0; index < states_.size(); ++index) {
     PixelState& s = states_[index];
     const double i0 = static_cast<double>(lux_[index]);
     const double i1 = static_cast<double>(lux[index]);
-    const double rate = noise_.leak_rate_hz(index) + noise_.shot_rate_hz(index, i0) + noise_.hot_rate_hz(index);
-    const double p = std::min(1.0, rate * dt_s);
-    if (p > 0.0 && hash_uniform(pc.seed, PixelModel::kStreamDenseNoise, index, 3 * frame_) < p) {
-      const double u = hash_uniform(pc.seed, PixelModel::kStreamDenseNoise, index, 3 * frame_ + 1);
-      const double tn = t0 + (t_us - t0) * u;
-      const double in = i0 + (i1 - i0) * u;
-      model_.step(s, index, tn, i0, in, out);
-      const double leak = noise_.leak_rate_hz(index);
-      const double shot = noise_.shot_rate_hz(index, i0);
-      const double q = hash_uniform(pc.seed, PixelModel::kStreamDenseNoise, index, 3 * frame_ + 2) * rate;
-      EventKind kind = EventKind::kHot;
-      bool on = q < 0.5 * rate;
-      if (q < leak) {
-        kind = EventKind::kLeak;
-        on = true;
-      } else if (q < leak + shot) {
-        kind = EventKind::kShot;
-        on = (q - leak) / shot < pc.shot_on_fraction;
-      }
-      if (!model_.noise(s, index, kind, on, false, out)) ++stats_.noise_blind;
+    const NoiseField::FrameTrial noise = noise_.frame_trial(index, i0, t0, t_us, PixelModel::kStreamDenseNoise, frame_);
+    if (noise.hit) {
+      const double in = i0 + (i1 - i0) * (noise.t_us - t0) / (t_us - t0);
+      model_.step(s, index, noise.t_us, i0, in, out);
+      if (!model_.noise(s, index, noise.kind, noise.on, false, out)) ++stats_.noise_blind;
       model_.step(s, index, t_us, in, i1, out);
     } else {
       model_.step(s, index, t_us, i0, i1, out);

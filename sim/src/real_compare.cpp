@@ -4,11 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include "evlink/core/error.hpp"
 #include "evlink/estimator/framing.hpp"
 #include "evlink/estimator/text_metrics.hpp"
-#include "evlink/sim/emulator/sparse_emulator.hpp"
+#include "evlink/sim/emulator/emulator.hpp"
 #include "evlink/sim/scene.hpp"
 #include "evlink/sim/scene_source.hpp"
 
@@ -133,7 +134,8 @@ std::vector<estimator::PolarityEvent> simulate_pooled(const Scenario& scenario, 
   const PixelBox box = beacon_box(scenario, region_px);
   const Scene scene(scenario);
   const SceneSource source(scene);
-  emulator::SparseEmulator emu(scenario.emulator_config, source);
+  const std::unique_ptr<emulator::EventEmulator> emulator_owner = emulator::make_emulator(scenario.emulator_config, source);
+  emulator::EventEmulator& emu = *emulator_owner;
   const TimeUs window = emu.config().window_us;
   const TimeUs end = (std::max<TimeUs>(end_us, 1) + window - 1) / window * window;
   std::vector<estimator::PolarityEvent> out;

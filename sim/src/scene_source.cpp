@@ -50,10 +50,13 @@ SceneSource::SceneSource(const Scene& scene, const Config& config)
   // Flickering lamps are sources of their own (modulated, fixed footprint), but camera motion
   // moves the whole background across the array: the emulator's B is static and it drives only
   // the pixels under sources, so that would need a per-window resample of every pixel.
-  require(config.allow_dynamic_background || !scene.camera_moving(), "camera.rotation_rate_deg_s, camera.velocity_m_s",
-          "camera ego-motion is not supported by the sparse emulator: it moves the background B(pixel, t) "
-          "on every pixel, and the emulator's background is static (set allow_dynamic_background to "
-          "freeze B at t = 0)");
+  require(config.allow_dynamic_background || !scene.camera_moving() || scene.distractor_count() == 0,
+          "camera.ego_motion",
+          "camera ego-motion with background.distractors is not supported: the moving background is warped "
+          "as a plane and a backdrop at infinity, and the lamps' parallax is not modelled");
+  if (scene.camera_moving() && !config.allow_dynamic_background && scene.instant(0.0).background.texture) {
+    init_moving_background();
+  }
   const render::Pose pose0 = scene.camera_pose(0.0);
   for (std::size_t d = 0; d < scene.distractor_count(); ++d) {
     if (!scene.distractor_flickers(d)) continue;
@@ -93,7 +96,10 @@ SceneSource::SceneSource(const Scene& scene, const Config& config)
 Geometry SceneSource::geometry() const { return {scene_.camera().width_px, scene_.camera().height_px}; }
 
 void SceneSource::background(std::span<float> out) const {
-  const render::PixelRect r = render::full_frame(scene_.camera());
+  render_background_rect(render::full_frame(scene_.camera()), out);
+}
+
+void SceneSource::render_background_rect(render::PixelRect r, std::span<float> out) const {
   std::unique_ptr<render::Renderer> renderer = scene_.make_renderer();
   render::SceneInstant s = scene_.instant(0.0);
   // A flickering lamp's constant part (1 − depth)·F_d stays in B; its varying part is a source.
@@ -112,6 +118,95 @@ void SceneSource::background(std::span<float> out) const {
   }
   s.distractors = std::move(lights);
   renderer->render_background(s, r, out);
+}
+
+void SceneSource::init_moving_background() {
+  const render::Camera& cam = scene_.camera();
+  const CameraConfig& cc = scene_.scenario().camera;
+  const double f_px = cam.focal_length_mm * 1e3 / cam.pixel_pitch_um;
+  const double half_diag = 0.5 * std::hypot(static_cast<double>(cam.width_px), static_cast<double>(cam.height_px));
+  const double duration_s = static_cast<double>(scene_.scenario().duration_us) * 1e-6;
+  // Image speed bounds: a turn at rate ω moves pixel r from the principal point by at most
+  // ω·f·(1 + r²/f²) (about an axis in the image plane; less about the optical axis); a travel at
+  // speed v past a plane at distance ≥ d by at most (v/d)·f·(1 + r²/f²).
+  const double edge = 1.0 + (half_diag / f_px) * (half_diag / f_px);
+  const double omega = cc.rotation_rate_deg_s.norm() * std::numbers::pi / 180.0;
+  const render::Background bg = scene_.instant(0.0).background;
+  const render::Pose p0 = scene_.camera_pose(0.0);
+  const double v = cc.velocity_m_s.norm();
+  const double dist = std::abs(bg.plane_axes_w.col(2).dot(bg.plane_centre_w - p0.position_w)) - v * duration_s;
+  background_speed_px_s_ = omega * f_px * edge + (v > 0.0 ? v * f_px * edge / std::max(dist, 0.05) : 0.0);
+  const int pad =
+      static_cast<int>(std::clamp(std::ceil(background_speed_px_s_ * duration_s) + 4.0, 4.0, 1024.0));
+  reference_rect_ = render::PixelRect{-pad, -pad, cam.width_px + 2 * pad, cam.height_px + 2 * pad};
+  reference_.assign(reference_rect_.area(), 0.0F);
+  render_background_rect(reference_rect_, reference_);
+}
+
+void SceneSource::background_at(double t_us, std::span<float> out) const {
+  if (reference_.empty()) {
+    background(out);
+    return;
+  }
+  const render::Camera& cam = scene_.camera();
+  require(out.size() == static_cast<std::size_t>(cam.width_px) * cam.height_px, "background_at",
+          "output must have width x height values (px)");
+  const double f_px = cam.focal_length_mm * 1e3 / cam.pixel_pitch_um;
+  const double cx = cam.principal_x_px;
+  const double cy = cam.principal_y_px;
+  const render::Pose p0 = scene_.camera_pose(0.0);
+  const render::Pose pt = scene_.camera_pose(t_us);
+  const render::Background bg = scene_.instant(0.0).background;
+  // Everything in the t = 0 camera frame: M turns a camera-t direction into it, c the camera-t
+  // centre, the plane by its centre q, axes (right, down) and normal n.
+  const Eigen::Matrix3d r0t = p0.rotation_wc.transpose();
+  const Eigen::Matrix3d m = r0t * pt.rotation_wc;
+  const Eigen::Vector3d c = r0t * (pt.position_w - p0.position_w);
+  const Eigen::Vector3d q = r0t * (bg.plane_centre_w - p0.position_w);
+  const Eigen::Vector3d right = r0t * bg.plane_axes_w.col(0);
+  const Eigen::Vector3d down = r0t * bg.plane_axes_w.col(1);
+  const Eigen::Vector3d n = r0t * bg.plane_axes_w.col(2);
+  const double half_w = 0.5 * bg.plane_width_m;
+  const double half_h = 0.5 * bg.plane_height_m;
+  const double n_qc = n.dot(q - c);
+  const int rw = reference_rect_.width;
+  const int rh = reference_rect_.height;
+  const auto ref_at = [&](double u, double v) -> float {
+    // Bilinear read of the reference at array coordinates (u, v), clamped at its border.
+    const double x = std::clamp(u - reference_rect_.x, 0.0, static_cast<double>(rw - 1));
+    const double y = std::clamp(v - reference_rect_.y, 0.0, static_cast<double>(rh - 1));
+    const int x0 = std::min(static_cast<int>(x), rw - 2 < 0 ? 0 : rw - 2);
+    const int y0 = std::min(static_cast<int>(y), rh - 2 < 0 ? 0 : rh - 2);
+    const int x1 = std::min(x0 + 1, rw - 1);
+    const int y1 = std::min(y0 + 1, rh - 1);
+    const double fx = x - x0;
+    const double fy = y - y0;
+    const float* r0 = reference_.data() + static_cast<std::size_t>(y0) * rw;
+    const float* r1 = reference_.data() + static_cast<std::size_t>(y1) * rw;
+    const double top = r0[x0] + (r0[x1] - r0[x0]) * fx;
+    const double bottom = r1[x0] + (r1[x1] - r1[x0]) * fx;
+    return static_cast<float>(top + (bottom - top) * fy);
+  };
+  // The ray direction is affine in the pixel coordinates: one column of M per pixel step.
+  const Eigen::Vector3d step_x = m.col(0) / f_px;
+  for (int y = 0; y < cam.height_px; ++y) {
+    Eigen::Vector3d d = m * Eigen::Vector3d((0.0 - cx) / f_px, (y - cy) / f_px, 1.0);
+    for (int x = 0; x < cam.width_px; ++x, d += step_x) {
+      Eigen::Vector3d p = d;  // a direction: the backdrop at infinity
+      const double nd = n.dot(d);
+      if (nd != 0.0) {
+        const double s = n_qc / nd;
+        if (s > 0.0) {
+          const Eigen::Vector3d hit = c + s * d;
+          const Eigen::Vector3d rel = hit - q;
+          if (std::abs(right.dot(rel)) <= half_w && std::abs(down.dot(rel)) <= half_h) p = hit;
+        }
+      }
+      float value = reference_.front();  // seen behind the t = 0 camera: the backdrop (corner)
+      if (p.z() > 1e-9) value = ref_at(f_px * p.x() / p.z() + cx, f_px * p.y() / p.z() + cy);
+      out[static_cast<std::size_t>(y) * cam.width_px + x] = value;
+    }
+  }
 }
 
 const SceneSource::Stencil& SceneSource::stencil_for(std::size_t i, const render::FootprintShape& shape, int qx,

@@ -10,7 +10,7 @@
 #include "evlink/core/error.hpp"
 #include "evlink/estimator/ook_decoder.hpp"
 #include "evlink/fileio/open.hpp"
-#include "evlink/sim/emulator/sparse_emulator.hpp"
+#include "evlink/sim/emulator/emulator.hpp"
 #include "evlink/sim/ground_truth.hpp"
 #include "evlink/sim/scene_source.hpp"
 
@@ -267,7 +267,9 @@ RunResult run_scenario(const sim::Scenario& scenario, const RunConfig& config) {
   }
   const sim::Scene scene(scenario);
   const sim::SceneSource source(scene);
-  sim::emulator::SparseEmulator emulator(scenario.emulator_config, source);
+  const std::unique_ptr<sim::emulator::EventEmulator> emulator_owner =
+      sim::emulator::make_emulator(scenario.emulator_config, source);
+  sim::emulator::EventEmulator& emulator = *emulator_owner;
   const std::size_t j = config.transmitter;
   const sim::TransmitterConfig& txc = scenario.transmitters[j];
   const Geometry geometry{scenario.camera.intrinsics.width_px, scenario.camera.intrinsics.height_px};

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <regex>
 #include <system_error>
 #include <unistd.h>
@@ -17,7 +18,7 @@
 #include <opencv2/videoio/registry.hpp>
 
 #include "evlink/core/error.hpp"
-#include "evlink/sim/emulator/sparse_emulator.hpp"
+#include "evlink/sim/emulator/emulator.hpp"
 #include "evlink/sim/scene.hpp"
 #include "evlink/sim/scene_source.hpp"
 
@@ -298,7 +299,8 @@ ViewSummary render_view(const sim::Scenario& scenario, const ViewOptions& option
 
   const sim::Scene scene(scenario);
   const sim::SceneSource source(scene);
-  sim::emulator::SparseEmulator emu(scenario.emulator_config, source);
+  const std::unique_ptr<sim::emulator::EventEmulator> emulator = sim::emulator::make_emulator(scenario.emulator_config, source);
+  sim::emulator::EventEmulator& emu = *emulator;
 
   estimator::PipelineConfig pc = scenario.estimator_config;
   if (options.tracker) pc.tracker = *options.tracker;

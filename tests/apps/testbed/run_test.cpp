@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
 
 #include "evlink/core/error.hpp"
 #include "evlink/fileio/open.hpp"
@@ -102,6 +103,44 @@ TEST(Run, OracleDecodesTheTinySceneAndTheRowsCarryTheScores) {
   EXPECT_EQ(rows[1].events_in, r.events);
   EXPECT_DOUBLE_EQ(rows[0].bit_rate_hz, 5000.0);
   EXPECT_EQ(rows[0].led, "normal");
+}
+
+// A panning camera before a textured wall (ego-motion): the whole background moves, so the
+// emulator is the key-frame one; the LED moves in the image with the pan. The wall's events in
+// the LED's region cost the decoder (measured: 100 % characters still, 64 % panning at 20°/s).
+sim::Scenario tiny_pan(double rate_deg_s) {
+  const std::string texture = (fs::path(EVLINK_SOURCE_DIR) / "scenarios/textures/brick_wall.png").string();
+  const std::string yaml = R"(schema: 1
+name: tiny_pan
+duration_us: 120000
+seed: 5
+camera: {width_px: 96, height_px: 64, f_number: 4, focus_distance_m: 3,
+         ego_motion: {rotation_rate_deg_s: [0, )" + std::to_string(rate_deg_s) + R"(, 0]}}
+transmitters:
+  - message: "a panning camera"
+    bit_rate_hz: 5000
+    repeats: 0
+    led: bright
+    motion: {type: static, position_px: [48, 32], range_m: 3}
+background: {illuminance_lux: 500, daylight_lux: 20000, texture: {file: ")" + texture + R"(", distance_m: 6, width_m: 12}}
+render: {max_aperture_samples: 2}
+)";
+  return sim::ScenarioDocument::from_string(yaml, "tiny_pan.yaml").load();
+}
+
+TEST(Run, APanningCameraMovesTheWallAndTheLedAndTheOracleStillReadsIt) {
+  RunConfig c;
+  c.receivers = {Receiver::kOracle};
+  const RunResult still = run_scenario(tiny_pan(0.0), c);
+  const RunResult pan = run_scenario(tiny_pan(20.0), c);
+  // f·ω = (8 mm / 4.86 µm)·20°/s ≈ 575 px/s of image motion of the LED.
+  EXPECT_LT(still.speed_px_s, 1.0);
+  EXPECT_NEAR(pan.speed_px_s, 575.0, 30.0);
+  // The moving wall's texture fires everywhere; a still camera sees the LED and noise only.
+  EXPECT_GT(pan.events, 3 * still.events) << pan.events << " vs " << still.events;
+  EXPECT_GT(pan.emulator.steps, 100U * 96U * 64U);  // every pixel, every key interval
+  EXPECT_GE(still.receivers[0].text.character_accuracy, 0.9) << still.receivers[0].decoded << " / " << still.sent;
+  EXPECT_GE(pan.receivers[0].text.character_accuracy, 0.4) << pan.receivers[0].decoded << " / " << pan.sent;
 }
 
 TEST(Run, SameSeedSameOutcomeAndADifferentSeedDiffers) {

@@ -2,7 +2,7 @@
 //
 // The reference recordings (Wang et al. 2022, shared/data/wang2022) hold only `t_us,p` events
 // summed over a small box around the beacon. To compare like with like, the scenario is emulated
-// (SparseEmulator over SceneSource, scenario.emulator_config) and its events are pooled over a
+// (make_emulator over SceneSource, scenario.emulator_config) and its events are pooled over a
 // box of region_px × region_px pixels centred on the pixel holding the transmitter's true
 // centre. The box size is inferred from the recordings, not documented by their authors: no
 // timestamp carries more than 7 events but many carry exactly 7 (one row of 7 pixels read out

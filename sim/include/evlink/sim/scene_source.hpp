@@ -13,9 +13,24 @@
 //
 //   background(out)       B of the whole array at t = 0, rendered by the scenario's renderer with
 //                         the steady distractors and the constant part of the flickering ones.
-//                         Camera ego-motion changes B on every pixel, which the emulator's static
-//                         background cannot represent: refused unless
-//                         Config::allow_dynamic_background (then B is frozen at t = 0).
+//                         With camera ego-motion and a textured plane, B moves on every pixel:
+//                         background_dynamic() is true and background_at(t) gives it (below), for
+//                         the KeyframeEmulator (emulator/emulator.hpp: make_emulator). A uniform
+//                         backdrop alone does not change when the camera moves (it lies at
+//                         infinity), so such a scene stays static and sparse.
+//   background_at(t, out) B under the camera pose at t, by warping one reference image: the
+//                         background rendered at t = 0 over the array grown by a margin that
+//                         covers the run's image motion (background_speed_px_s() × duration,
+//                         ≤ 1024 px). Each pixel's ray at t is intersected with the textured plane
+//                         (inside its extent) and the hit point projected into the t = 0 camera,
+//                         or, when it misses the plane, its direction is (the backdrop at
+//                         infinity), and the reference is read there bilinearly (clamped at its
+//                         border). The warp is exact for the geometry of a plane and a backdrop
+//                         at infinity; it keeps the t = 0 defocus blur and vignetting of each
+//                         surface point (they change by < 1 % over a few cm of travel or a few
+//                         degrees of turn). Distractor lights with ego-motion are refused (their
+//                         parallax is not modelled). Config::allow_dynamic_background freezes B
+//                         at t = 0 instead (tests).
 //   transmitter(i, t, s)  i < J: centre = TransmitterModel::position_px(t), m = modulation(t) (the
 //                         value just before t for Side::kBefore), footprint = the pixel-integrated
 //                         closed-form stencil F_i (render/footprint.hpp) computed on a pixel grid
@@ -66,14 +81,14 @@ class SceneSource final : public emulator::IrradianceSource {
   struct Config {
     double phase_step_px = 1.0 / 32.0;     ///< sub-pixel quantisation of stencil centres (px), (0, 0.5]
     double shape_tolerance = 2e-3;         ///< relative change that triggers a new stencil set
-    bool allow_dynamic_background = false; ///< accept ego-motion with B frozen at t = 0
+    bool allow_dynamic_background = false; ///< freeze B at t = 0 even when the camera moves (tests)
     /// Largest |m_lin(t) − m_d(t)| of a flickering distractor's modulation between its sample
     /// instants (fraction of the peak intensity), [1e-6, 0.1].
     double flicker_tolerance = 5e-4;
   };
 
-  /// The scene must outlive the source. Throws ConfigError on a bad config or on camera
-  /// ego-motion that is not allowed.
+  /// The scene must outlive the source. Throws ConfigError on a bad config, and on camera
+  /// ego-motion with distractor lights.
   SceneSource(const Scene& scene, const Config& config);
   explicit SceneSource(const Scene& scene);
 
@@ -92,6 +107,9 @@ class SceneSource final : public emulator::IrradianceSource {
   [[nodiscard]] emulator::TransmitterSample transmitter(std::size_t i, double t_us,
                                                         emulator::Side side) const override;
   void breakpoints(double t0_us, double t1_us, std::vector<double>& out) const override;
+  [[nodiscard]] bool background_dynamic() const override { return !reference_.empty(); }
+  void background_at(double t_us, std::span<float> out) const override;
+  [[nodiscard]] double background_speed_px_s() const override { return background_speed_px_s_; }
 
  private:
   struct Stencil {
@@ -121,8 +139,17 @@ class SceneSource final : public emulator::IrradianceSource {
   };
   [[nodiscard]] const Stencil& stencil_for(std::size_t i, const render::FootprintShape& shape, int qx, int qy) const;
 
+  /// Renders the moving background's reference image and sets its speed bound.
+  void init_moving_background();
+  /// B over `rect` at t = 0 (the static background, or the moving one's reference).
+  void render_background_rect(render::PixelRect rect, std::span<float> out) const;
+
   const Scene& scene_;
   Config config_;
+  // Moving background: the reference image (empty when B is static) and its placement.
+  std::vector<float> reference_;
+  render::PixelRect reference_rect_{};
+  double background_speed_px_s_ = 0.0;
   mutable std::mutex mutex_;
   mutable std::vector<Cache> caches_;
   std::vector<Flicker> flickers_;

@@ -1,7 +1,7 @@
 // One testbed run: simulate a scenario, feed the same event stream to one or more receivers, and
 // score each against the simulator's ground truth (scores defined in docs/metrics.md).
 //
-//   Scenario → Scene → SceneSource → SparseEmulator ─┬→ Pipeline(GA-UKF) → text, track, timing
+//   Scenario → Scene → SceneSource → make_emulator ─┬→ Pipeline(GA-UKF) → text, track, timing
 //                                                    ├→ Pipeline(EKF)     → …
 //                                                    ├→ oracle: OokDecoder fed the events inside
 //                                                    │  the TRUE LED footprint (upper bound)

@@ -1,6 +1,6 @@
 // Run viewer: what the receiver saw and did, one image per packet.
 //
-// render_view() simulates a scenario in memory (SparseEmulator over a SceneSource), feeds the
+// render_view() simulates a scenario in memory (make_emulator over a SceneSource), feeds the
 // events to the receiver Pipeline, and draws for each packet of [from, to):
 //   - the packet's events on a dark background (ON and OFF in two colours), full sensor or a
 //     square crop that follows the LED;

@@ -63,6 +63,11 @@ struct EmulatorConfig {
   /// is taken as a step at its middle instead of being integrated piece by piece; 0 = exact.
   /// 0.2 (r ≤ 2.6 µs with evk4) changes event counts by ≈ 2 % (dimensionless)
   double max_ramp_relaxation = 0.0;
+  /// KeyframeEmulator (moving background): largest image motion of the background between two
+  /// key frames (px); the spacing is the largest window_us / n that keeps to it.
+  double keyframe_max_motion_px = 0.5;
+  /// ... but never below this spacing (µs): a faster background then moves further per key.
+  double keyframe_min_us = 10.0;
 
   /// EVK4 / IMX636 with default biases (values and sources in emulator_config.cpp and docs).
   [[nodiscard]] static EmulatorConfig evk4();

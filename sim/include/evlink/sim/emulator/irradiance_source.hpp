@@ -94,6 +94,19 @@ class IrradianceSource {
   /// Appends to `out` every instant in the open interval (t0_us, t1_us) where some transmitter's
   /// modulation or footprint is not smooth (edge start/end), in any order; duplicates allowed.
   virtual void breakpoints(double t0_us, double t1_us, std::vector<double>& out) const = 0;
+
+  // ---- moving background (camera ego-motion); see keyframe_emulator.hpp ----
+  /// True when B changes with time. The sparse emulator refuses such a source (its B is
+  /// static); KeyframeEmulator takes B(t) at key frames and interpolates linearly between them.
+  [[nodiscard]] virtual bool background_dynamic() const { return false; }
+  /// B of every pixel at t_us (lux, row-major); a static source writes background().
+  virtual void background_at(double t_us, std::span<float> out) const {
+    (void)t_us;
+    background(out);
+  }
+  /// Upper bound of how fast the background's image moves anywhere on the array (px/s); sets
+  /// the key-frame spacing. 0 for a static background.
+  [[nodiscard]] virtual double background_speed_px_s() const { return 0.0; }
 };
 
 }  // namespace evlink::sim::emulator

@@ -47,6 +47,24 @@ class NoiseField {
   [[nodiscard]] double shot_rate_hz(std::uint32_t index, double lux) const noexcept;
   [[nodiscard]] double hot_rate_hz(std::uint32_t index) const noexcept;
   [[nodiscard]] bool is_hot(std::uint32_t index) const noexcept { return hot_rate_hz(index) > 0.0; }
+  /// One Bernoulli noise trial of pixel `index` over a frame interval [t0_us, t1_us] under
+  /// irradiance `lux`, as the frame-based emulators (dense reference, video, key frames) draw
+  /// noise (v2e): a hit with probability min(1, r(lux)·Δt), at a uniform instant inside the
+  /// interval, of a kind chosen in proportion to the three rates (ON for leak, ON with
+  /// shot_on_fraction for shot, either for hot). Random numbers: (seed, stream, index, 3·draw + 0..2).
+  struct FrameTrial {
+    bool hit = false;
+    double t_us = 0.0;
+    EventKind kind = EventKind::kLeak;
+    bool on = true;
+  };
+  [[nodiscard]] FrameTrial frame_trial(std::uint32_t index, double lux, double t0_us, double t1_us,
+                                       std::uint64_t stream, std::uint64_t draw) const noexcept;
+  /// Tabulates every pixel's leak and hot rate and shot-rate spread factor (24 B per pixel), the
+  /// same values frame_trial() otherwise hashes (a normal draw and a power of ten) per call: for
+  /// an emulator that draws a trial for every pixel many times per window.
+  void tabulate_rates();
+
   /// Total rate of pixel k at its background (Hz).
   [[nodiscard]] double rate_hz(std::uint32_t index) const noexcept;
   /// Σ_k r_k(B_k) over the array (events/s).
@@ -79,6 +97,7 @@ class NoiseField {
   double total_hz_ = 0.0;
   double kind_hz_[3] = {0.0, 0.0, 0.0};  // leak, shot, hot
   PixelArray<AliasCell> tables_[3];
+  std::vector<double> leak_hz_, shot_scale_, hot_hz_;  // tabulate_rates(); empty otherwise
 };
 
 }  // namespace evlink::sim::emulator

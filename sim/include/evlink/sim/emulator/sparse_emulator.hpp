@@ -33,6 +33,7 @@
 
 #include "evlink/core/event.hpp"
 #include "evlink/sim/emulator/config.hpp"
+#include "evlink/sim/emulator/emulator.hpp"
 #include "evlink/sim/emulator/irradiance_source.hpp"
 #include "evlink/sim/emulator/noise_field.hpp"
 #include "evlink/sim/emulator/output_stage.hpp"
@@ -46,20 +47,21 @@ struct SparseEmulatorWheel {
   static constexpr std::int64_t kSize = 1024;
 };
 
-class SparseEmulator {
+class SparseEmulator final : public EventEmulator {
  public:
-  /// The source must outlive the emulator. Throws ConfigError on an invalid config.
+  /// The source must outlive the emulator. Throws ConfigError on an invalid config, and on a
+  /// source whose background moves (background_dynamic(): use make_emulator()).
   SparseEmulator(const EmulatorConfig& config, const IrradianceSource& source);
 
   /// Simulates up to t_end_us (a multiple of window_us, ≥ now()), one sink call per window.
-  void generate(TimeUs t_end_us, const EventSink& sink);
+  void generate(TimeUs t_end_us, const EventSink& sink) override;
 
   /// End of the simulated time so far (µs).
-  [[nodiscard]] TimeUs now() const noexcept { return now_; }
-  [[nodiscard]] const EmulatorStats& stats() const noexcept { return stats_; }
+  [[nodiscard]] TimeUs now() const noexcept override { return now_; }
+  [[nodiscard]] const EmulatorStats& stats() const noexcept override { return stats_; }
   [[nodiscard]] const PixelModel& model() const noexcept { return model_; }
   [[nodiscard]] const NoiseField& noise() const noexcept { return noise_; }
-  [[nodiscard]] const EmulatorConfig& config() const noexcept { return config_; }
+  [[nodiscard]] const EmulatorConfig& config() const noexcept override { return config_; }
   /// State of pixel (x, y) as last updated (free pixels are updated lazily).
   [[nodiscard]] const PixelState& pixel(std::uint16_t x, std::uint16_t y) const;
 
