@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <charconv>
 #include <cstring>
-#include <fstream>
 #include <vector>
 
-#include "atomic_file.hpp"
+#include "buffered_source.hpp"
+#include "event_file_writer.hpp"
 #include "evlink/core/error.hpp"
 
 namespace evlink::io {
@@ -14,7 +14,6 @@ namespace evlink::io {
 namespace {
 
 constexpr std::size_t kMaxLine = 64 * 1024;
-constexpr std::size_t kMinBuffer = 64;
 constexpr std::size_t kWriteBufferBytes = 1 << 20;
 constexpr std::size_t kMaxLineChars = 64;  // "65535,65535,1,-9223372036854775808\n" fits easily
 constexpr std::uint32_t kMaxCoord = 65535;
@@ -27,57 +26,8 @@ std::string_view trim(std::string_view s) noexcept {
   return s;
 }
 
-// The unread text of a file (one refillable buffer) or of a memory block (the block itself).
-class TextSource {
- public:
-  explicit TextSource(std::string_view text) : cur_(text.data()), end_(text.data() + text.size()) {}
-
-  TextSource(const std::filesystem::path& path, std::size_t buffer_bytes)
-      : in_(path, std::ios::binary), buf_(std::max(buffer_bytes, kMinBuffer)), from_file_(true) {
-    if (!in_) throw IoError(path.string() + ": cannot open for reading");
-    cur_ = end_ = buf_.data();
-  }
-
-  [[nodiscard]] std::string_view view() const noexcept {
-    return {cur_, static_cast<std::size_t>(end_ - cur_)};
-  }
-  void consume(std::size_t n) noexcept { cur_ += n; }
-
-  /// Keeps the unread text and appends more from the file; a buffer full of unread text grows up
-  /// to max_bytes. Returns false when nothing could be added.
-  bool fill(const std::string& name, std::size_t max_bytes) {
-    if (!from_file_ || eof_) return false;
-    const auto keep = static_cast<std::size_t>(end_ - cur_);
-    if (keep == buf_.size()) {
-      if (buf_.size() >= max_bytes) return false;
-      std::vector<char> bigger(std::min(max_bytes, 2 * buf_.size()));
-      std::memcpy(bigger.data(), cur_, keep);
-      buf_.swap(bigger);
-    } else if (keep != 0) {
-      std::memmove(buf_.data(), cur_, keep);
-    }
-    cur_ = buf_.data();
-    end_ = cur_ + keep;
-    in_.read(buf_.data() + keep, static_cast<std::streamsize>(buf_.size() - keep));
-    const auto got = static_cast<std::size_t>(in_.gcount());
-    if (in_.bad()) throw IoError(name + ": read error");
-    if (got < buf_.size() - keep) eof_ = true;
-    end_ += got;
-    return got != 0;
-  }
-
-  [[nodiscard]] bool full() const noexcept {
-    return from_file_ && static_cast<std::size_t>(end_ - cur_) == buf_.size();
-  }
-
- private:
-  std::ifstream in_;
-  std::vector<char> buf_;
-  const char* cur_ = nullptr;
-  const char* end_ = nullptr;
-  bool from_file_ = false;
-  bool eof_ = false;
-};
+// Lines may straddle a refill; errors are reported by line, so a read error names no offset.
+using TextSource = detail::BufferedSource<std::string_view, false>;
 
 class CsvReader final : public EventReader {
  public:
@@ -256,10 +206,10 @@ class CsvReader final : public EventReader {
   bool check_bounds_ = false;
 };
 
-class CsvWriter final : public EventWriter {
+class CsvWriter final : public detail::EventFileWriter {
  public:
   CsvWriter(const std::filesystem::path& path, Geometry geometry)
-      : file_(path), name_(path.string()), geometry_(geometry), buf_(kWriteBufferBytes) {
+      : EventFileWriter(path, "CSV"), geometry_(geometry), buf_(kWriteBufferBytes) {
     if (geometry_.known()) {
       const std::string header =
           "%geometry:" + std::to_string(geometry_.width) + "," + std::to_string(geometry_.height) + "\n";
@@ -290,46 +240,28 @@ class CsvWriter final : public EventWriter {
     }
   }
 
-  void write_triggers(std::span<const TriggerEvent> /*triggers*/) override { check_open(); }
-
-  void close() override {
-    check_open();
-    flush();
-    file_.commit();
-    closed_ = true;
-  }
+  // write_triggers(), close(): detail::EventFileWriter.
 
  private:
-  void check_open() const {
-    if (closed_) throw Error(name_ + ": CSV writer used after close()");
-  }
-
   void check(const Event& e) const {
     auto fail = [&](const std::string& what) { throw FormatError(name_, line_ + 1, "CSV: " + what, true); };
-    if (e.t < 0) fail("negative time " + std::to_string(e.t) + " us");
-    if (e.t < last_t_) {
-      fail("time goes backwards: " + std::to_string(e.t) + " us after " + std::to_string(last_t_) + " us");
-    }
+    check_time(e, fail);
     if (geometry_.known() && !geometry_.contains(e.x, e.y)) {
       fail("event (" + std::to_string(e.x) + "," + std::to_string(e.y) + ") outside the geometry " +
            std::to_string(geometry_.width) + "x" + std::to_string(geometry_.height));
     }
-    if (e.p != 0 && e.p != 1) fail("polarity " + std::to_string(e.p) + " is not 0 or 1");
+    check_polarity(e, fail);
   }
 
-  void flush() {
+  void flush() override {
     if (used_ != 0) file_.write(buf_.data(), used_);
     used_ = 0;
   }
 
-  AtomicFile file_;
-  std::string name_;
   Geometry geometry_;
   std::vector<char> buf_;
   std::size_t used_ = 0;
   std::uint64_t line_ = 0;  // lines written so far
-  TimeUs last_t_ = 0;
-  bool closed_ = false;
 };
 
 }  // namespace

@@ -5,11 +5,11 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <string_view>
 #include <vector>
 
-#include "atomic_file.hpp"
+#include "buffered_source.hpp"
+#include "event_file_writer.hpp"
 #include "evlink/core/error.hpp"
 
 namespace evlink::io {
@@ -24,7 +24,6 @@ constexpr std::uint32_t kCoordMask = 0x3FFF;
 constexpr std::uint32_t kHalfWrap = 0x80000000u;
 // Header lines are short; this bounds the memory a file without newlines can make us use.
 constexpr std::size_t kMaxHeaderLine = 64 * 1024;
-constexpr std::size_t kMinBuffer = 64;
 constexpr std::size_t kWriteFlushBytes = 1 << 20;
 
 std::uint32_t le32(const std::uint8_t* p) noexcept {
@@ -43,60 +42,8 @@ bool iequals(std::string_view a, std::string_view b) noexcept {
          });
 }
 
-// The unread bytes of a file (one refillable buffer) or of a memory block (the block itself).
-class ByteSource {
- public:
-  explicit ByteSource(std::span<const std::uint8_t> data) : cur_(data.data()), end_(data.data() + data.size()) {}
-
-  ByteSource(const std::filesystem::path& path, std::size_t buffer_bytes)
-      : in_(path, std::ios::binary), buf_(std::max(buffer_bytes, kMinBuffer)), from_file_(true) {
-    if (!in_) throw IoError(path.string() + ": cannot open for reading");
-    cur_ = end_ = buf_.data();
-  }
-
-  [[nodiscard]] std::span<const std::uint8_t> view() const noexcept {
-    return {cur_, static_cast<std::size_t>(end_ - cur_)};
-  }
-  [[nodiscard]] std::uint64_t offset() const noexcept { return offset_; }
-  void consume(std::size_t n) noexcept {
-    cur_ += n;
-    offset_ += n;
-  }
-
-  /// Keeps the unread bytes and appends more from the file. When the buffer is already full of
-  /// unread bytes it grows, up to max_bytes. Returns false when nothing could be added.
-  bool fill(const std::string& name, std::size_t max_bytes = 0) {
-    if (!from_file_ || eof_) return false;
-    const auto keep = static_cast<std::size_t>(end_ - cur_);
-    if (keep == buf_.size()) {
-      if (buf_.size() >= max_bytes) return false;
-      std::vector<std::uint8_t> bigger(std::min(max_bytes, 2 * buf_.size()));
-      std::memcpy(bigger.data(), cur_, keep);
-      buf_.swap(bigger);
-    } else if (keep != 0) {
-      std::memmove(buf_.data(), cur_, keep);
-    }
-    cur_ = buf_.data();
-    end_ = cur_ + keep;
-    in_.read(reinterpret_cast<char*>(buf_.data() + keep), static_cast<std::streamsize>(buf_.size() - keep));
-    const auto got = static_cast<std::size_t>(in_.gcount());
-    if (in_.bad()) throw IoError(name + ": read error at byte " + std::to_string(offset_ + keep));
-    if (got < buf_.size() - keep) eof_ = true;
-    end_ += got;
-    return got != 0;
-  }
-
-  [[nodiscard]] bool full() const noexcept { return from_file_ && static_cast<std::size_t>(end_ - cur_) == buf_.size(); }
-
- private:
-  std::ifstream in_;
-  std::vector<std::uint8_t> buf_;
-  const std::uint8_t* cur_ = nullptr;
-  const std::uint8_t* end_ = nullptr;
-  std::uint64_t offset_ = 0;
-  bool from_file_ = false;
-  bool eof_ = false;
-};
+// Every DAT error names its byte offset, a read error too.
+using ByteSource = detail::BufferedSource<std::span<const std::uint8_t>, true>;
 
 class DatReader final : public EventReader {
  public:
@@ -312,10 +259,9 @@ std::string utc_date_time() {
   return buf.data();
 }
 
-class DatWriter final : public EventWriter {
+class DatWriter final : public detail::EventFileWriter {
  public:
-  DatWriter(const std::filesystem::path& path, Geometry geometry)
-      : file_(path), name_(path.string()), geometry_(geometry) {
+  DatWriter(const std::filesystem::path& path, Geometry geometry) : EventFileWriter(path, "DAT"), geometry_(geometry) {
     std::string header;
     if (geometry_.known()) header += "% Height " + std::to_string(geometry_.height) + "\n";
     header += "% Version 2\n";
@@ -343,31 +289,17 @@ class DatWriter final : public EventWriter {
     }
   }
 
-  void write_triggers(std::span<const TriggerEvent> /*triggers*/) override { check_open(); }
-
-  void close() override {
-    check_open();
-    flush();
-    file_.commit();
-    closed_ = true;
-  }
+  // write_triggers(), close(): detail::EventFileWriter.
 
  private:
-  void check_open() const {
-    if (closed_) throw Error(name_ + ": DAT writer used after close()");
-  }
-
   void check(const Event& e) const {
     auto fail = [&](const std::string& what) { throw FormatError(name_, offset_, "DAT: " + what); };
-    if (e.t < 0) fail("negative time " + std::to_string(e.t) + " us");
-    if (e.t < last_t_) {
-      fail("time goes backwards: " + std::to_string(e.t) + " us after " + std::to_string(last_t_) + " us");
-    }
+    check_time(e, fail);
     if (e.x > kCoordMask || e.y > kCoordMask || (geometry_.known() && !geometry_.contains(e.x, e.y))) {
       fail("event (" + std::to_string(e.x) + "," + std::to_string(e.y) + ") outside the geometry " +
            std::to_string(geometry_.width) + "x" + std::to_string(geometry_.height) + " (or above 14 bits)");
     }
-    if (e.p != 0 && e.p != 1) fail("polarity " + std::to_string(e.p) + " is not 0 or 1");
+    check_polarity(e, fail);
     const auto t = static_cast<std::uint64_t>(e.t);
     const auto prev = static_cast<std::uint64_t>(last_t_);
     if ((t >> 32) != (prev >> 32) && t - prev >= kHalfWrap) {
@@ -378,18 +310,14 @@ class DatWriter final : public EventWriter {
     }
   }
 
-  void flush() {
+  void flush() override {
     if (!buf_.empty()) file_.write(buf_.data(), buf_.size());
     buf_.clear();
   }
 
-  AtomicFile file_;
-  std::string name_;
   Geometry geometry_;
   std::vector<std::uint8_t> buf_;
   std::uint64_t offset_ = 0;  // file offset of the next record (for error messages)
-  TimeUs last_t_ = 0;
-  bool closed_ = false;
 };
 
 }  // namespace

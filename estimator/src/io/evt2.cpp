@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <limits>
 
-#include "evlink/core/error.hpp"
 #include "raw_words.hpp"
 
 #if defined(__SSE2__)
@@ -16,7 +15,7 @@ namespace {
 
 using detail::put_event;
 
-constexpr std::uint32_t kHighMask = 0x0FFFFFFF;   // TIME_HIGH payload, t bits 33..6
+constexpr std::uint32_t kHighMask = detail::kEvt2HighMask;
 // OpenEB: a TIME_HIGH drop of at least MaxTimestamp - 10 ms is a wrap of the 34-bit clock.
 constexpr std::uint64_t kWrapDropUs = (std::uint64_t{kHighMask} << 6) - 10000;
 
@@ -108,10 +107,7 @@ constexpr std::uint32_t time_high_word(std::uint64_t high) noexcept {
 }  // namespace
 
 Evt2Decoder::Evt2Decoder(Geometry geometry, bool time_shift) noexcept
-    : x_limit_(detail::coordinate_limit(geometry.width)),
-      y_limit_(detail::coordinate_limit(geometry.height)),
-      time_shift_enabled_(time_shift),
-      last_t_(std::numeric_limits<TimeUs>::min()) {}
+    : RawDecoderBase(geometry, time_shift), last_t_(std::numeric_limits<TimeUs>::min()) {}
 
 std::size_t Evt2Decoder::decode(std::span<const Word> words, std::span<Event> out, std::size_t& words_consumed,
                                 std::vector<TriggerEvent>* triggers) {
@@ -121,22 +117,13 @@ std::size_t Evt2Decoder::decode(std::span<const Word> words, std::span<Event> ou
   Event* const o_end = o + out.size();
 
   if (!have_time_base_) {
-    while (w != w_end && (*w >> 28) != evt2::kTimeHigh) ++w;
-    stats_.words_before_time_base += static_cast<std::uint64_t>(w - words.data());
-    if (w == w_end) {
-      words_consumed = words.size();
-      stats_.words += words.size();
-      return 0;
-    }
-    have_time_base_ = true;
-    high_ = *w & kHighMask;
-    shift_ = time_shift_enabled_ ? static_cast<TimeUs>(high_) << 6 : 0;
-    base_ = (static_cast<TimeUs>(high_) << 6) - shift_;
-    ++w;
+    w = find_time_base(words, words_consumed, [](Word v) { return (v >> 28) == evt2::kTimeHigh; });
+    if (w == nullptr) return 0;
+    shift_ = time_.start(*w++ & kHighMask, time_shift_enabled_);
   }
 
   const std::uint32_t bias = detail::bounds_bias(x_limit_, y_limit_);
-  TimeUs base = base_;
+  TimeUs base = time_.base;
   TimeUs last_t = last_t_;
   std::uint64_t dropped = 0;
   std::uint64_t backwards = 0;
@@ -198,13 +185,10 @@ std::size_t Evt2Decoder::decode(std::span<const Word> words, std::span<Event> ou
       switch (v >> 28) {
         case evt2::kTimeHigh: {
           const std::uint32_t h = v & kHighMask;
-          if (h < high_ && (std::uint64_t{high_ - h} << 6) >= kWrapDropUs) {
-            base_ += TimeUs{1} << 34;
-            ++stats_.time_wraps;
-          }
-          base_ += (static_cast<TimeUs>(h) - static_cast<TimeUs>(high_)) << 6;
-          high_ = h;
-          base = base_;
+          const bool wrap = h < time_.high && (std::uint64_t{time_.high - h} << 6) >= kWrapDropUs;
+          stats_.time_wraps += wrap ? 1 : 0;
+          time_.advance(h, wrap);
+          base = time_.base;
           others_pending_ = false;
           imu_pending_ = 0;
           break;
@@ -251,49 +235,15 @@ std::size_t Evt2Decoder::decode(std::span<const Word> words, std::span<Event> ou
   }
 
   last_t_ = last_t;
-  stats_.out_of_bounds += dropped;
-  stats_.time_backwards += backwards;
-  words_consumed = static_cast<std::size_t>(w - words.data());
-  stats_.words += words_consumed;
-  return static_cast<std::size_t>(o - out.data());
+  return finish_decode(words, w, out, o, dropped, backwards, words_consumed);
 }
 
 // ---------------------------------------------------------------------------------------------
 
-Evt2Encoder::Evt2Encoder(Geometry geometry, std::string file) : geometry_(geometry), file_(std::move(file)) {
-  if (!geometry.known() || geometry.width > detail::kCoordinateLimit || geometry.height > detail::kCoordinateLimit) {
-    throw Error("EVT2 encoder: geometry " + std::to_string(geometry.width) + "x" + std::to_string(geometry.height) +
-                " must be known and at most 2048x2048");
-  }
-}
-
-Evt2Encoder::Word* Evt2Encoder::reserve(Word* p, std::size_t n) { return detail::reserve_words(buf_, p, n); }
-
-void Evt2Encoder::fail(Word* p, std::uint64_t index, const std::string& what) {
-  size_ = static_cast<std::size_t>(p - buf_.data());
-  throw FormatError(file_, index, what, OffsetKind::kEvent);
-}
+Evt2Encoder::Evt2Encoder(Geometry geometry, std::string file) : RawEncoderBase(geometry, std::move(file), "EVT2") {}
 
 Evt2Encoder::Word* Evt2Encoder::advance_time(Word* p, TimeUs t) {
-  const std::int64_t h = t >> 6;
-  // Each 2^34 µs wrap is written as TIME_HIGH(max), TIME_HIGH(0): the only drop OpenEB's EVT2
-  // and EVT2.1 decoders both take for a wrap. A first time beyond 2^34 is reached from 0.
-  p = reserve(p, static_cast<std::size_t>(2 * ((h >> 28) - (started_ ? high_ >> 28 : 0)) + 4));
-  if (!started_) {
-    high_ = h <= kHighMask ? h : 0;
-    *p++ = time_high_word(static_cast<std::uint64_t>(high_));
-    started_ = true;
-  }
-  while ((h >> 28) > (high_ >> 28)) {
-    if ((high_ & kHighMask) != kHighMask) *p++ = time_high_word(kHighMask);
-    high_ = ((high_ >> 28) + 1) << 28;
-    *p++ = time_high_word(0);
-  }
-  if (h != high_) {
-    high_ = h;
-    *p++ = time_high_word(static_cast<std::uint64_t>(h));
-  }
-  return p;
+  return detail::advance_evt2_time(buf_, p, t, started_, high_, time_high_word);
 }
 
 void Evt2Encoder::encode(EventSpan events) {
@@ -303,19 +253,9 @@ void Evt2Encoder::encode(EventSpan events) {
     const Event& e = events[i];
     const std::uint32_t x = e.x;
     const std::uint32_t y = e.y;
-    if (x >= geometry_.width || y >= geometry_.height) {
-      fail(p, events_ + i,
-           "event (" + std::to_string(x) + "," + std::to_string(y) + ") outside the " +
-               std::to_string(geometry_.width) + "x" + std::to_string(geometry_.height) + " geometry");
-    }
+    check_position(p, events_ + i, x, y);
     if (e.t != t_ || !started_) {
-      if (started_ && e.t < t_) {
-        fail(p, events_ + i,
-             "event time " + std::to_string(e.t) + " us is earlier than the previous " + std::to_string(t_) + " us");
-      }
-      if (e.t < 0 || e.t >= kMaxRawEncodeTimeUs) {
-        fail(p, events_ + i, "event time " + std::to_string(e.t) + " us outside [0, 2^40) us");
-      }
+      check_event_time(p, events_ + i, e.t);
       if ((e.t >> 6) != high_ || !started_) {
         p = advance_time(p, e.t);
         p = reserve(p, events.size() - i);
@@ -331,13 +271,7 @@ void Evt2Encoder::encode(EventSpan events) {
 
 void Evt2Encoder::encode_trigger(const TriggerEvent& trigger) {
   Word* p = buf_.data() + size_;
-  if (trigger.id < 0 || trigger.id > kMaxTriggerId) {
-    fail(p, triggers_,
-         "trigger channel id " + std::to_string(trigger.id) + " outside 0.." + std::to_string(kMaxTriggerId));
-  }
-  if ((started_ && trigger.t < t_) || trigger.t < 0 || trigger.t >= kMaxRawEncodeTimeUs) {
-    fail(p, triggers_, "trigger time " + std::to_string(trigger.t) + " us is out of order or outside [0, 2^40) us");
-  }
+  check_trigger(p, trigger, kMaxTriggerId);
   if ((trigger.t >> 6) != high_ || !started_) p = advance_time(p, trigger.t);
   t_ = trigger.t;
   p = reserve(p, 1);

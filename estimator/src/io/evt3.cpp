@@ -4,7 +4,6 @@
 #include <bit>
 #include <limits>
 
-#include "evlink/core/error.hpp"
 #include "raw_words.hpp"
 
 namespace evlink::io {
@@ -98,10 +97,7 @@ constexpr std::uint16_t word(unsigned type, std::uint32_t payload) noexcept {
 }  // namespace
 
 Evt3Decoder::Evt3Decoder(Geometry geometry, bool time_shift) noexcept
-    : x_limit_(detail::coordinate_limit(geometry.width)),
-      y_limit_(detail::coordinate_limit(geometry.height)),
-      time_shift_enabled_(time_shift),
-      last_event_t_(std::numeric_limits<TimeUs>::min()) {}
+    : RawDecoderBase(geometry, time_shift), last_event_t_(std::numeric_limits<TimeUs>::min()) {}
 
 std::size_t Evt3Decoder::decode(std::span<const Word> words, std::span<Event> out, std::size_t& words_consumed,
                                 std::vector<TriggerEvent>* triggers) {
@@ -111,15 +107,8 @@ std::size_t Evt3Decoder::decode(std::span<const Word> words, std::span<Event> ou
   Event* const o_end = o + out.size();
 
   if (!have_time_base_) {
-    // Words before the first TIME_HIGH have no time base (OpenEB skips them too).
-    while (w != w_end && (*w >> 12) != evt3::kTimeHigh) ++w;
-    stats_.words_before_time_base += static_cast<std::uint64_t>(w - words.data());
-    if (w == w_end) {
-      words_consumed = words.size();
-      stats_.words += words.size();
-      return 0;
-    }
-    have_time_base_ = true;
+    w = find_time_base(words, words_consumed, [](Word v) { return (v >> 12) == evt3::kTimeHigh; });
+    if (w == nullptr) return 0;
     high_ = *w & 0xFFFu;
     shift_ = (time_shift_enabled_ && high_ > 0) ? static_cast<TimeUs>(high_ - 1) << 12 : 0;
     t_ = compose_time(loop_, high_, low_, shift_);
@@ -312,32 +301,16 @@ std::size_t Evt3Decoder::decode(std::span<const Word> words, std::span<Event> ou
   others_state_ = others_state;
   last_event_t_ = last_event_t;
   run_backwards_ = run_backwards;
-  stats_.out_of_bounds += dropped;
   stats_.orphan_vectors += orphans;
   stats_.reserved_words += reserved;
   stats_.others_words += others;
   stats_.time_wraps += wraps;
-  stats_.time_backwards += backwards;
-  words_consumed = static_cast<std::size_t>(w - words.data());
-  stats_.words += words_consumed;
-  return static_cast<std::size_t>(o - out.data());
+  return finish_decode(words, w, out, o, dropped, backwards, words_consumed);
 }
 
 // ---------------------------------------------------------------------------------------------
 
-Evt3Encoder::Evt3Encoder(Geometry geometry, std::string file) : geometry_(geometry), file_(std::move(file)) {
-  if (!geometry.known() || geometry.width > detail::kCoordinateLimit || geometry.height > detail::kCoordinateLimit) {
-    throw Error("EVT3 encoder: geometry " + std::to_string(geometry.width) + "x" + std::to_string(geometry.height) +
-                " must be known and at most 2048x2048");
-  }
-}
-
-Evt3Encoder::Word* Evt3Encoder::reserve(Word* p, std::size_t n) { return detail::reserve_words(buf_, p, n); }
-
-void Evt3Encoder::fail(Word* p, std::uint64_t index, const std::string& what) {
-  size_ = static_cast<std::size_t>(p - buf_.data());
-  throw FormatError(file_, index, what, OffsetKind::kEvent);
-}
+Evt3Encoder::Evt3Encoder(Geometry geometry, std::string file) : RawEncoderBase(geometry, std::move(file), "EVT3") {}
 
 Evt3Encoder::Word* Evt3Encoder::advance_time(Word* p, TimeUs t) {
   const std::int64_t h = t >> 12;
@@ -371,28 +344,28 @@ Evt3Encoder::Word* Evt3Encoder::advance_time(Word* p, TimeUs t) {
 
 Evt3Encoder::Word* Evt3Encoder::flush_group(Word* p) {
   p = reserve(p, 40);
-  if (static_cast<std::int32_t>(group_y_) != y_) {
-    *p++ = word(evt3::kAddrY, group_y_);
-    y_ = static_cast<std::int32_t>(group_y_);
+  if (static_cast<std::int32_t>(group_.y) != y_) {
+    *p++ = word(evt3::kAddrY, group_.y);
+    y_ = static_cast<std::int32_t>(group_.y);
     base_valid_ = false;
   }
-  const std::uint32_t x0 = group_block_ << 5;
-  const bool base_ready = base_valid_ && base_x_ == x0 && vector_p_ == group_p_;
-  if (group_count_ > (base_ready ? 3u : 4u) && x0 + 32 <= geometry_.width) {
-    if (!base_ready) *p++ = word(evt3::kVectBaseX, x0 | (group_p_ << 11));
-    *p++ = word(evt3::kVect12, group_mask_ & 0xFFF);
-    *p++ = word(evt3::kVect12, (group_mask_ >> 12) & 0xFFF);
-    *p++ = word(evt3::kVect8, (group_mask_ >> 24) & 0xFF);
+  const std::uint32_t x0 = group_.block << 5;
+  const bool base_ready = base_valid_ && base_x_ == x0 && vector_p_ == group_.p;
+  if (group_.count > (base_ready ? 3u : 4u) && x0 + 32 <= geometry_.width) {
+    if (!base_ready) *p++ = word(evt3::kVectBaseX, x0 | (group_.p << 11));
+    *p++ = word(evt3::kVect12, group_.mask & 0xFFF);
+    *p++ = word(evt3::kVect12, (group_.mask >> 12) & 0xFFF);
+    *p++ = word(evt3::kVect8, (group_.mask >> 24) & 0xFF);
     base_valid_ = true;
     base_x_ = x0 + 32;
-    vector_p_ = group_p_;
+    vector_p_ = group_.p;
   } else {
-    for (std::uint32_t m = group_mask_; m != 0; m &= m - 1) {
-      *p++ = word(evt3::kAddrX, (x0 + static_cast<std::uint32_t>(std::countr_zero(m))) | (group_p_ << 11));
+    for (std::uint32_t m = group_.mask; m != 0; m &= m - 1) {
+      *p++ = word(evt3::kAddrX, (x0 + static_cast<std::uint32_t>(std::countr_zero(m))) | (group_.p << 11));
     }
     base_valid_ = false;
   }
-  group_open_ = false;
+  group_.open = false;
   return p;
 }
 
@@ -403,38 +376,16 @@ void Evt3Encoder::encode(EventSpan events) {
     const std::uint32_t x = e.x;
     const std::uint32_t y = e.y;
     const std::uint32_t pol = e.p != 0 ? 1u : 0u;
-    if (x >= geometry_.width || y >= geometry_.height) {
-      fail(p, events_ + i,
-           "event (" + std::to_string(x) + "," + std::to_string(y) + ") outside the " +
-               std::to_string(geometry_.width) + "x" + std::to_string(geometry_.height) + " geometry");
-    }
-    if (group_open_) {
-      const std::uint32_t bit = x & 31;
-      if (e.t == t_ && y == group_y_ && pol == group_p_ && (x >> 5) == group_block_ && bit > group_last_bit_) {
-        group_mask_ |= 1u << bit;
-        group_last_bit_ = bit;
-        ++group_count_;
-        continue;
-      }
+    check_position(p, events_ + i, x, y);
+    if (group_.open) {
+      if (e.t == t_ && group_.extend(x, y, pol)) continue;
       p = flush_group(p);
     }
     if (e.t != t_ || !started_) {
-      if (started_ && e.t < t_) {
-        fail(p, events_ + i,
-             "event time " + std::to_string(e.t) + " us is earlier than the previous " + std::to_string(t_) + " us");
-      }
-      if (e.t < 0 || e.t >= kMaxRawEncodeTimeUs) {
-        fail(p, events_ + i, "event time " + std::to_string(e.t) + " us outside [0, 2^40) us");
-      }
+      check_event_time(p, events_ + i, e.t);
       p = advance_time(p, e.t);
     }
-    group_open_ = true;
-    group_y_ = y;
-    group_p_ = pol;
-    group_block_ = x >> 5;
-    group_mask_ = 1u << (x & 31);
-    group_last_bit_ = x & 31;
-    group_count_ = 1;
+    group_.start(x, y, pol);
   }
   size_ = static_cast<std::size_t>(p - buf_.data());
   events_ += events.size();
@@ -442,14 +393,8 @@ void Evt3Encoder::encode(EventSpan events) {
 
 void Evt3Encoder::encode_trigger(const TriggerEvent& trigger) {
   Word* p = buf_.data() + size_;
-  if (group_open_) p = flush_group(p);
-  if (trigger.id < 0 || trigger.id > kMaxTriggerId) {
-    fail(p, triggers_,
-         "trigger channel id " + std::to_string(trigger.id) + " outside 0.." + std::to_string(kMaxTriggerId));
-  }
-  if ((started_ && trigger.t < t_) || trigger.t < 0 || trigger.t >= kMaxRawEncodeTimeUs) {
-    fail(p, triggers_, "trigger time " + std::to_string(trigger.t) + " us is out of order or outside [0, 2^40) us");
-  }
+  if (group_.open) p = flush_group(p);
+  check_trigger(p, trigger, kMaxTriggerId);
   if (trigger.t != t_ || !started_) p = advance_time(p, trigger.t);
   p = reserve(p, 1);
   *p++ = word(evt3::kExtTrigger, (static_cast<std::uint32_t>(trigger.id) << 8) | (trigger.p != 0 ? 1u : 0u));
@@ -459,7 +404,7 @@ void Evt3Encoder::encode_trigger(const TriggerEvent& trigger) {
 }
 
 void Evt3Encoder::finish() {
-  if (group_open_) size_ = static_cast<std::size_t>(flush_group(buf_.data() + size_) - buf_.data());
+  if (group_.open) size_ = static_cast<std::size_t>(flush_group(buf_.data() + size_) - buf_.data());
 }
 
 }  // namespace evlink::io

@@ -1,4 +1,5 @@
-// Helpers shared by the EVT 2.0 / 2.1 / 3.0 codecs (internal).
+// Helpers shared by the EVT 2.0 / 2.1 / 3.0 codecs (internal; the classes they share are in
+// evlink/io/detail/raw_codec.hpp).
 #pragma once
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "evlink/core/event.hpp"
+#include "evlink/io/detail/raw_codec.hpp"
 
 namespace evlink::io::detail {
 
@@ -60,13 +62,34 @@ constexpr W byte_swap(W v) noexcept {
   return r;
 }
 
-/// Makes room for n more words after p in an encoder's buffer; returns p in the new storage.
-/// The buffer only grows (its size is the capacity; the encoder tracks the used part).
-template <class W>
-W* reserve_words(std::vector<W>& buf, W* p, std::size_t n) {
-  const auto used = static_cast<std::size_t>(p - buf.data());
-  if (buf.size() - used < n) buf.resize(std::max(2 * buf.size(), used + n + 4096));
-  return buf.data() + used;
+/// TIME_HIGH payload of EVT 2.0 and 2.1: t bits 33..6.
+inline constexpr std::uint32_t kEvt2HighMask = 0x0FFFFFFF;
+
+/// EVT 2.0 and 2.1 encoders (same TIME_HIGH): appends the TIME_HIGH words that take a decoder
+/// from `high` (t >> 6 as it knows it, including the wrap count) to t >> 6, and updates `high`
+/// and `started`; `time_high(payload)` makes one word. Each 2^34 µs wrap is written as
+/// TIME_HIGH(max), TIME_HIGH(0): the only drop OpenEB's EVT2 and EVT2.1 decoders both take for a
+/// wrap. A first time beyond 2^34 is reached from 0.
+template <class W, class TimeHighWord>
+W* advance_evt2_time(std::vector<W>& buf, W* p, TimeUs t, bool& started, std::int64_t& high,
+                     TimeHighWord time_high) {
+  const std::int64_t h = t >> 6;
+  p = reserve_words(buf, p, static_cast<std::size_t>(2 * ((h >> 28) - (started ? high >> 28 : 0)) + 4));
+  if (!started) {
+    high = h <= kEvt2HighMask ? h : 0;
+    *p++ = time_high(static_cast<std::uint64_t>(high));
+    started = true;
+  }
+  while ((h >> 28) > (high >> 28)) {
+    if ((high & kEvt2HighMask) != kEvt2HighMask) *p++ = time_high(kEvt2HighMask);
+    high = ((high >> 28) + 1) << 28;
+    *p++ = time_high(0);
+  }
+  if (h != high) {
+    high = h;
+    *p++ = time_high(static_cast<std::uint64_t>(h));
+  }
+  return p;
 }
 
 }  // namespace evlink::io::detail

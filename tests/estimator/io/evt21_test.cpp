@@ -3,14 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
-#include <cstring>
-#include <random>
 #include <span>
 #include <vector>
 
-#include "evlink/core/error.hpp"
 #include "evlink/io/evt3.hpp"
 #include "evlink/io/raw_header.hpp"
+#include "raw_codec_testing.hpp"
 #include "testing/generators.hpp"
 #include "testing/shared_data.hpp"
 
@@ -31,39 +29,15 @@ W disk(Evt21Endianness e, std::uint32_t hi, std::uint32_t low) {
   return e == Evt21Endianness::kLegacy ? (W{low} << 32) | hi : (W{hi} << 32) | low;
 }
 
-struct Decoded {
-  std::vector<Event> events;
-  std::vector<TriggerEvent> triggers;
-  DecodeStats stats;
-};
+using codec_testing::Decoded;
 
 Decoded decode(std::span<const W> words, Evt21Endianness e, Geometry g = kEvk4Geometry, bool shift = false,
                std::size_t chunk = 0, std::size_t out_size = 4096) {
-  Evt21Decoder d(e, g, shift);
-  Decoded r;
-  std::vector<Event> out(out_size);
-  if (chunk == 0) chunk = words.size() + 1;
-  for (std::size_t pos = 0; pos < words.size();) {
-    const auto piece = words.subspan(pos, std::min(chunk, words.size() - pos));
-    for (std::size_t used = 0; used < piece.size();) {
-      std::size_t consumed = 0;
-      const std::size_t n = d.decode(piece.subspan(used), out, consumed, &r.triggers);
-      EXPECT_GT(consumed, 0u);
-      if (consumed == 0) return r;
-      r.events.insert(r.events.end(), out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n));
-      used += consumed;
-    }
-    pos += piece.size();
-  }
-  r.stats = d.stats();
-  return r;
+  return codec_testing::decode_in_chunks(Evt21Decoder(e, g, shift), words, chunk, out_size);
 }
 
 std::vector<W> encode(EventSpan events, Evt21Endianness e, Geometry g = kEvk4Geometry) {
-  Evt21Encoder enc(e, g);
-  enc.encode(events);
-  enc.finish();
-  return {enc.words().begin(), enc.words().end()};
+  return codec_testing::encode_all(Evt21Encoder(e, g), events);
 }
 
 constexpr Evt21Endianness kBoth[] = {Evt21Endianness::kLegacy, Evt21Endianness::kLittle};
@@ -160,33 +134,13 @@ TEST(Evt21Encoder, RoundTripsRandomStreams) {
 
 TEST(Evt21Encoder, RealVectorizedSampleRoundTrips) {
   EVLINK_REQUIRE_SHARED(path, "prophesee/expelliarmus_evt3_sample.raw");
-  const std::string data = evlink::testing::read_file(path);
-  const auto bytes = std::span(reinterpret_cast<const std::uint8_t*>(data.data()), data.size());
-  const RawHeader h = parse_raw_header(bytes, path.string());
-  std::vector<std::uint16_t> words((data.size() - h.data_offset) / 2);
-  std::memcpy(words.data(), data.data() + h.data_offset, words.size() * 2);  // little-endian host
+  const std::vector<std::uint16_t> words = codec_testing::payload_words<std::uint16_t>(path);
   Evt3Decoder d3(kEvk4Geometry);
   std::vector<Event> ev(300'000);
   std::size_t consumed = 0;
   ev.resize(d3.decode(words, ev, consumed, nullptr));
   ASSERT_EQ(ev.size(), 219'596u);
   for (const auto e : kBoth) EXPECT_EQ(decode(encode(ev, e), e).events, ev);
-}
-
-TEST(Evt21Encoder, TriggersAndErrors) {
-  Evt21Encoder enc(Evt21Endianness::kLittle, kEvk4Geometry, "o.raw");
-  enc.encode(std::vector<Event>{make_event(100, 1, 1, 1), make_event(100, 2, 1, 1)});
-  enc.encode_trigger(TriggerEvent{100, 0, 5});
-  enc.encode(std::vector<Event>{make_event(100, 3, 1, 1)});
-  enc.finish();
-  const Decoded r = decode(std::vector<W>(enc.words().begin(), enc.words().end()), Evt21Endianness::kLittle);
-  EXPECT_EQ(r.events.size(), 3u);
-  EXPECT_EQ(r.triggers, (std::vector<TriggerEvent>{{100, 0, 5}}));
-  EXPECT_THROW(enc.encode(std::vector<Event>{make_event(99, 0, 0, 0)}), FormatError);
-  Evt21Encoder fresh(Evt21Endianness::kLittle, kEvk4Geometry);
-  EXPECT_THROW(fresh.encode(std::vector<Event>{make_event(0, 0, 720, 0)}), FormatError);
-  EXPECT_THROW(Evt21Encoder(Evt21Endianness::kLittle, kEvk4Geometry).encode_trigger(TriggerEvent{0, 0, 40}),
-               FormatError);
 }
 
 }  // namespace

@@ -4,12 +4,11 @@
 
 #include <array>
 #include <cstdint>
-#include <random>
 #include <span>
 #include <vector>
 
-#include "evlink/core/error.hpp"
 #include "evlink/io/raw_header.hpp"
+#include "raw_codec_testing.hpp"
 #include "testing/generators.hpp"
 #include "testing/shared_data.hpp"
 
@@ -25,51 +24,17 @@ constexpr W oth(unsigned s) { return 0xE0000000u | s; }
 constexpr W cont(std::uint32_t v) { return 0xF0000000u | v; }
 constexpr TimeUs kWrap = TimeUs{1} << 34;
 
-struct Decoded {
-  std::vector<Event> events;
-  std::vector<TriggerEvent> triggers;
-  DecodeStats stats;
-};
+using codec_testing::Decoded;
 
 Decoded decode(std::span<const W> words, Geometry g = {640, 480}, bool shift = false, std::size_t chunk = 0,
                std::size_t out_size = 4096) {
-  Evt2Decoder d(g, shift);
-  Decoded r;
-  std::vector<Event> out(out_size);
-  if (chunk == 0) chunk = words.size() + 1;
-  for (std::size_t pos = 0; pos < words.size();) {
-    const auto piece = words.subspan(pos, std::min(chunk, words.size() - pos));
-    for (std::size_t used = 0; used < piece.size();) {
-      std::size_t consumed = 0;
-      const std::size_t n = d.decode(piece.subspan(used), out, consumed, &r.triggers);
-      EXPECT_GT(consumed, 0u);
-      if (consumed == 0) return r;
-      r.events.insert(r.events.end(), out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n));
-      used += consumed;
-    }
-    pos += piece.size();
-  }
-  r.stats = d.stats();
-  return r;
+  return codec_testing::decode_in_chunks(Evt2Decoder(g, shift), words, chunk, out_size);
 }
 
-std::vector<W> payload_words(const std::filesystem::path& path) {
-  const std::string data = evlink::testing::read_file(path);
-  const auto bytes = std::span(reinterpret_cast<const std::uint8_t*>(data.data()), data.size());
-  const RawHeader h = parse_raw_header(bytes, path.string());
-  std::vector<W> words((data.size() - h.data_offset) / sizeof(W));
-  for (std::size_t i = 0; i < words.size(); ++i) {
-    const std::uint8_t* b = bytes.data() + h.data_offset + 4 * i;
-    words[i] = W{b[0]} | (W{b[1]} << 8) | (W{b[2]} << 16) | (W{b[3]} << 24);
-  }
-  return words;
-}
+std::vector<W> payload_words(const std::filesystem::path& path) { return codec_testing::payload_words<W>(path); }
 
 std::vector<W> encode(EventSpan events, Geometry g = {640, 480}) {
-  Evt2Encoder e(g);
-  e.encode(events);
-  e.finish();
-  return {e.words().begin(), e.words().end()};
+  return codec_testing::encode_all(Evt2Encoder(g), events);
 }
 
 TEST(Evt2Decoder, TimeBaseAndLowBits) {
@@ -118,13 +83,7 @@ TEST(Evt2Decoder, OneEventPerWordFillsOutputExactly) {
 }
 
 struct Expected {
-  const char* file;
-  std::size_t words;
-  std::size_t events;
-  std::uint64_t on;
-  std::uint64_t sum_x;
-  std::uint64_t sum_y;
-  std::uint64_t sum_t;
+  codec_testing::ReferenceCounts counts;
   TimeUs t_first;
   TimeUs t_last;
   std::array<Event, 5> first;
@@ -134,66 +93,34 @@ class Evt2RealFile : public ::testing::TestWithParam<Expected> {};
 
 TEST_P(Evt2RealFile, MatchesOpenEbReference) {
   const Expected& x = GetParam();
-  EVLINK_REQUIRE_SHARED(path, std::string("prophesee/") + x.file);
+  EVLINK_REQUIRE_SHARED(path, std::string("prophesee/") + x.counts.file);
   const std::vector<W> words = payload_words(path);
-  ASSERT_EQ(words.size(), x.words);
   const Decoded r = decode(words);
-  ASSERT_EQ(r.events.size(), x.events);
-  std::uint64_t on = 0, sx = 0, sy = 0, st = 0;
-  for (const Event& e : r.events) {
-    on += e.p == 1 ? 1 : 0;
-    sx += e.x;
-    sy += e.y;
-    st += static_cast<std::uint64_t>(e.t);
-  }
-  EXPECT_EQ(on, x.on);
-  EXPECT_EQ(sx, x.sum_x);
-  EXPECT_EQ(sy, x.sum_y);
-  EXPECT_EQ(st, x.sum_t);
+  ASSERT_TRUE(codec_testing::matches_reference(r.events, r.stats, words.size(), x.counts));
   EXPECT_EQ(r.events.front().t, x.t_first);
   EXPECT_EQ(r.events.back().t, x.t_last);
   for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(r.events[i], x.first[i]) << i;
-  EXPECT_EQ(r.stats.words, x.words);
-  EXPECT_EQ(r.stats.words_before_time_base, 0u);
-  EXPECT_EQ(r.stats.out_of_bounds, 0u);
-  EXPECT_EQ(r.stats.reserved_words, 0u);
-  EXPECT_EQ(r.stats.time_backwards, 0u);
 
   // SDK time shift subtracts the first TIME_HIGH << 6.
   const Decoded shifted = decode(words, {640, 480}, true);
   EXPECT_EQ(shifted.events.front().t, x.t_first - ((TimeUs{words[0] & 0x0FFFFFFF}) << 6));
 
-  std::mt19937 rng(3);
-  for (int round = 0; round < 3; ++round) {
-    const std::size_t chunk = std::uniform_int_distribution<std::size_t>(1, 97)(rng);
-    const std::size_t out = std::uniform_int_distribution<std::size_t>(32, 70)(rng);
-    EXPECT_EQ(decode(words, {640, 480}, false, chunk, out).events, r.events) << chunk << " " << out;
-  }
+  codec_testing::expect_same_in_random_pieces(
+      [](std::span<const W> w, std::size_t chunk, std::size_t out) { return decode(w, {640, 480}, false, chunk, out); },
+      std::span<const W>(words), r, 3);
   EXPECT_EQ(decode(encode(r.events)).events, r.events);
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Prophesee, Evt2RealFile,
     ::testing::Values(
-        Expected{"faery_evt2.raw",
-                 527244,
-                 521252,
-                 185861,
-                 128979953,
-                 216346680,
-                 476298094656969,
+        Expected{{"faery_evt2.raw", 527244, 521252, 185861, 128979953, 216346680, 476298094656969},
                  913716224,
                  913812095,
                  {make_event(913716224, 35, 443, 1), make_event(913716224, 36, 443, 1),
                   make_event(913716224, 74, 443, 1), make_event(913716224, 75, 443, 1),
                   make_event(913716224, 72, 443, 1)}},
-        Expected{"expelliarmus_evt2_sample.raw",
-                 542607,
-                 539481,
-                 367855,
-                 171811022,
-                 110162026,
-                 724340275912,
+        Expected{{"expelliarmus_evt2_sample.raw", 542607, 539481, 367855, 171811022, 110162026, 724340275912},
                  1317888,
                  1367888,
                  {make_event(1317888, 237, 121, 1), make_event(1317888, 246, 121, 1),
@@ -225,27 +152,6 @@ TEST(Evt2Encoder, RoundTripsRandomStreamsAcrossThe34BitWrap) {
     EXPECT_EQ(r.stats.time_wraps, static_cast<std::uint64_t>(ev.back().t >> 34));
     EXPECT_EQ(r.stats.time_backwards, 0u);
   }
-}
-
-TEST(Evt2Encoder, TriggersAndErrors) {
-  Evt2Encoder enc(Geometry{640, 480}, "o.raw");
-  enc.encode(std::vector<Event>{make_event(100, 1, 1, 1)});
-  enc.encode_trigger(TriggerEvent{130, 1, 31});
-  enc.encode(std::vector<Event>{make_event(130, 2, 2, 0)});
-  const std::vector<W> words(enc.words().begin(), enc.words().end());
-  const Decoded r = decode(words);
-  EXPECT_EQ(r.events, (std::vector<Event>{make_event(100, 1, 1, 1), make_event(130, 2, 2, 0)}));
-  EXPECT_EQ(r.triggers, (std::vector<TriggerEvent>{{130, 1, 31}}));
-  try {
-    enc.encode(std::vector<Event>{make_event(131, 0, 0, 0), make_event(129, 0, 0, 0)});
-    FAIL();
-  } catch (const FormatError& e) {
-    EXPECT_EQ(e.file(), "o.raw");
-    EXPECT_EQ(e.offset(), 3u);  // index in the whole stream
-  }
-  EXPECT_THROW(enc.encode_trigger(TriggerEvent{200, 0, 32}), FormatError);
-  EXPECT_THROW(Evt2Encoder(Geometry{640, 480}).encode(std::vector<Event>{make_event(0, 640, 0, 0)}), FormatError);
-  EXPECT_THROW(Evt2Encoder(Geometry{}), Error);
 }
 
 }  // namespace

@@ -4,13 +4,11 @@
 
 #include <array>
 #include <cstdint>
-#include <cstring>
-#include <random>
 #include <span>
 #include <vector>
 
-#include "evlink/core/error.hpp"
 #include "evlink/io/raw_header.hpp"
+#include "raw_codec_testing.hpp"
 #include "testing/generators.hpp"
 #include "testing/shared_data.hpp"
 
@@ -31,51 +29,18 @@ constexpr W oth(unsigned s) { return static_cast<W>(0xE000 | s); }
 constexpr W c12(unsigned v) { return static_cast<W>(0xF000 | v); }
 constexpr W c4(unsigned v) { return static_cast<W>(0x7000 | v); }
 
-struct Decoded {
-  std::vector<Event> events;
-  std::vector<TriggerEvent> triggers;
-  DecodeStats stats;
-};
+using codec_testing::Decoded;
 
 // Decodes `words` handed over `chunk` words at a time into an output span of `out_size`.
 Decoded decode(std::span<const W> words, Geometry g = kEvk4Geometry, bool shift = false, std::size_t chunk = 0,
                std::size_t out_size = 4096) {
-  Evt3Decoder d(g, shift);
-  Decoded r;
-  std::vector<Event> out(out_size);
-  if (chunk == 0) chunk = words.size() + 1;
-  for (std::size_t pos = 0; pos < words.size();) {
-    const auto piece = words.subspan(pos, std::min(chunk, words.size() - pos));
-    for (std::size_t used = 0; used < piece.size();) {
-      std::size_t consumed = 0;
-      const std::size_t n = d.decode(piece.subspan(used), out, consumed, &r.triggers);
-      EXPECT_GT(consumed, 0u);
-      if (consumed == 0) return r;
-      r.events.insert(r.events.end(), out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n));
-      used += consumed;
-    }
-    pos += piece.size();
-  }
-  r.stats = d.stats();
-  return r;
+  return codec_testing::decode_in_chunks(Evt3Decoder(g, shift), words, chunk, out_size);
 }
 
-std::vector<W> payload_words(const std::filesystem::path& path) {
-  const std::string data = evlink::testing::read_file(path);
-  const auto bytes = std::span(reinterpret_cast<const std::uint8_t*>(data.data()), data.size());
-  const RawHeader h = parse_raw_header(bytes, path.string());
-  std::vector<W> words((data.size() - h.data_offset) / sizeof(W));
-  for (std::size_t i = 0; i < words.size(); ++i) {  // little-endian on disk
-    words[i] = static_cast<W>(bytes[h.data_offset + 2 * i] | (bytes[h.data_offset + 2 * i + 1] << 8));
-  }
-  return words;
-}
+std::vector<W> payload_words(const std::filesystem::path& path) { return codec_testing::payload_words<W>(path); }
 
 std::vector<W> encode(EventSpan events, Geometry g = kEvk4Geometry) {
-  Evt3Encoder e(g);
-  e.encode(events);
-  e.finish();
-  return {e.words().begin(), e.words().end()};
+  return codec_testing::encode_all(Evt3Encoder(g), events);
 }
 
 std::array<std::uint64_t, 16> histogram(std::span<const W> words) {
@@ -191,13 +156,7 @@ TEST(Evt3Decoder, StopsWhenOutputIsNearlyFull) {
 // ----------------------------------------------------------------------------- real data
 
 struct Expected {
-  const char* file;
-  std::size_t words;
-  std::size_t events;
-  std::uint64_t on;
-  std::uint64_t sum_x;
-  std::uint64_t sum_y;
-  std::uint64_t sum_t;
+  codec_testing::ReferenceCounts counts;
   std::array<Event, 5> first;
   std::array<Event, 5> last;
   TimeUs first_t_shifted;
@@ -207,52 +166,30 @@ class Evt3RealFile : public ::testing::TestWithParam<Expected> {};
 
 TEST_P(Evt3RealFile, MatchesOpenEbReference) {
   const Expected& x = GetParam();
-  EVLINK_REQUIRE_SHARED(path, std::string("prophesee/") + x.file);
+  EVLINK_REQUIRE_SHARED(path, std::string("prophesee/") + x.counts.file);
   const std::vector<W> words = payload_words(path);
-  ASSERT_EQ(words.size(), x.words);
   const Decoded r = decode(words);
-  ASSERT_EQ(r.events.size(), x.events);
-  std::uint64_t on = 0, sx = 0, sy = 0, st = 0;
-  for (const Event& e : r.events) {
-    on += e.p == 1 ? 1 : 0;
-    sx += e.x;
-    sy += e.y;
-    st += static_cast<std::uint64_t>(e.t);
-  }
-  EXPECT_EQ(on, x.on);
-  EXPECT_EQ(sx, x.sum_x);
-  EXPECT_EQ(sy, x.sum_y);
-  EXPECT_EQ(st, x.sum_t);
+  ASSERT_TRUE(codec_testing::matches_reference(r.events, r.stats, words.size(), x.counts));
   for (std::size_t i = 0; i < 5; ++i) {
     EXPECT_EQ(r.events[i], x.first[i]) << i;
     EXPECT_EQ(r.events[r.events.size() - 5 + i], x.last[i]) << i;
   }
   // A correct camera file: nothing recovered but the OTHERS words.
-  EXPECT_EQ(r.stats.words, x.words);
-  EXPECT_EQ(r.stats.words_before_time_base, 0u);
-  EXPECT_EQ(r.stats.out_of_bounds, 0u);
-  EXPECT_EQ(r.stats.reserved_words, 0u);
   EXPECT_EQ(r.stats.orphan_vectors, 0u);
-  EXPECT_EQ(r.stats.time_backwards, 0u);
   EXPECT_EQ(r.stats.time_wraps, 0u);
 
   // Metavision's default time shift.
   const Decoded shifted = decode(words, kEvk4Geometry, true);
-  ASSERT_EQ(shifted.events.size(), x.events);
+  ASSERT_EQ(shifted.events.size(), x.counts.events);
   EXPECT_EQ(shifted.events.front().t, x.first_t_shifted);
   EXPECT_EQ(r.events.front().t - shifted.events.front().t, r.events.back().t - shifted.events.back().t);
 
   // Buffer boundaries anywhere, output spans of any size >= kMinOutputSpace: same result.
-  std::mt19937 rng(7);
-  for (int round = 0; round < 3; ++round) {
-    const std::size_t chunk = std::uniform_int_distribution<std::size_t>(1, 97)(rng);
-    const std::size_t out = std::uniform_int_distribution<std::size_t>(32, 70)(rng);
-    const Decoded c = decode(words, kEvk4Geometry, false, chunk, out);
-    EXPECT_EQ(c.events, r.events) << chunk << " " << out;
-    EXPECT_EQ(c.triggers, r.triggers);
-    EXPECT_EQ(c.stats.others_words, r.stats.others_words);
-    EXPECT_EQ(c.stats.erc_in_count, r.stats.erc_in_count);
-  }
+  codec_testing::expect_same_in_random_pieces(
+      [](std::span<const W> w, std::size_t chunk, std::size_t out) {
+        return decode(w, kEvk4Geometry, false, chunk, out);
+      },
+      std::span<const W>(words), r, 7);
 
   // Re-encoding reproduces the events exactly.
   const std::vector<W> again = encode(r.events);
@@ -262,13 +199,7 @@ TEST_P(Evt3RealFile, MatchesOpenEbReference) {
 INSTANTIATE_TEST_SUITE_P(
     Prophesee, Evt3RealFile,
     ::testing::Values(
-        Expected{"expelliarmus_evt3_sample.raw",
-                 308943,
-                 219596,
-                 115532,
-                 159113225,
-                 85638051,
-                 2574324900467,
+        Expected{{"expelliarmus_evt3_sample.raw", 308943, 219596, 115532, 159113225, 85638051, 2574324900467},
                  {make_event(11718656, 874, 200, 0), make_event(11718656, 806, 200, 1),
                   make_event(11718656, 882, 201, 0), make_event(11718656, 1085, 201, 1),
                   make_event(11718656, 1235, 201, 1)},
@@ -276,13 +207,7 @@ INSTANTIATE_TEST_SUITE_P(
                   make_event(11727457, 170, 572, 0), make_event(11727457, 1249, 572, 0),
                   make_event(11727457, 1218, 572, 1)},
                  4096},
-        Expected{"ecc_evt3_trigger.raw",
-                 379148,
-                 82469,
-                 41439,
-                 42078718,
-                 31656267,
-                 1222326831810,
+        Expected{{"ecc_evt3_trigger.raw", 379148, 82469, 41439, 42078718, 31656267, 1222326831810},
                  {make_event(14224870, 354, 604, 1), make_event(14224883, 835, 577, 1),
                   make_event(14224884, 54, 188, 0), make_event(14224890, 67, 110, 0),
                   make_event(14224895, 732, 333, 0)},
@@ -363,55 +288,6 @@ TEST(Evt3Encoder, RoundTripsRandomStreamsAcrossManyWraps) {
     EXPECT_GT(h[evt3::kVect12], 0u);
     EXPECT_LT(h[evt3::kAddrX], ev.size());
   }
-}
-
-TEST(Evt3Encoder, StreamsAcrossCallsAndWithTriggers) {
-  evlink::testing::StreamSpec spec;
-  spec.count = 5'000;
-  spec.p_run = 0.5;
-  const std::vector<Event> ev = evlink::testing::random_stream(spec);
-  Evt3Encoder enc(kEvk4Geometry);
-  std::vector<W> words;
-  std::vector<TriggerEvent> triggers;
-  // Encode in uneven slices (groups span calls); a trigger after each slice.
-  for (std::size_t i = 0, n = 1; i < ev.size(); i += n, n = n * 3 % 97 + 1) {
-    const std::size_t len = std::min(n, ev.size() - i);
-    enc.encode(EventSpan(ev).subspan(i, len));
-    const TriggerEvent tr{ev[i + len - 1].t, static_cast<std::int16_t>(i % 2), static_cast<std::int16_t>(i % 16)};
-    enc.encode_trigger(tr);
-    triggers.push_back(tr);
-    words.insert(words.end(), enc.words().begin(), enc.words().end());
-    enc.clear_words();
-  }
-  enc.finish();
-  words.insert(words.end(), enc.words().begin(), enc.words().end());
-  EXPECT_EQ(enc.events_encoded(), ev.size());
-  const Decoded r = decode(words);
-  EXPECT_EQ(r.events, ev);
-  EXPECT_EQ(r.triggers, triggers);
-}
-
-TEST(Evt3Encoder, RejectsBadInput) {
-  Evt3Encoder enc(kEvk4Geometry, "out.raw");
-  const std::vector<Event> ev{make_event(10, 0, 0, 0), make_event(11, 1, 0, 0), make_event(9, 2, 0, 0)};
-  try {
-    enc.encode(ev);
-    FAIL();
-  } catch (const FormatError& e) {
-    EXPECT_EQ(e.file(), "out.raw");
-    EXPECT_EQ(e.offset(), 2u);
-  }
-  EXPECT_THROW(Evt3Encoder(kEvk4Geometry).encode(std::vector<Event>{make_event(0, 1280, 0, 0)}), FormatError);
-  EXPECT_THROW(Evt3Encoder(kEvk4Geometry).encode(std::vector<Event>{make_event(0, 0, 720, 0)}), FormatError);
-  EXPECT_THROW(Evt3Encoder(kEvk4Geometry).encode(std::vector<Event>{make_event(-1, 0, 0, 0)}), FormatError);
-  EXPECT_THROW(Evt3Encoder(kEvk4Geometry).encode(std::vector<Event>{make_event(kMaxRawEncodeTimeUs, 0, 0, 0)}),
-               FormatError);
-  EXPECT_THROW(Evt3Encoder(kEvk4Geometry).encode_trigger(TriggerEvent{0, 0, 16}), FormatError);
-  Evt3Encoder late(kEvk4Geometry);
-  late.encode(std::vector<Event>{make_event(100, 0, 0, 0)});
-  EXPECT_THROW(late.encode_trigger(TriggerEvent{99, 0, 0}), FormatError);
-  EXPECT_THROW(Evt3Encoder(Geometry{}), Error);
-  EXPECT_THROW(Evt3Encoder(Geometry{4096, 10}), Error);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "evlink/core/event.hpp"
+#include "evlink/io/detail/raw_codec.hpp"
 #include "evlink/io/event_stream.hpp"
 #include "evlink/io/raw_header.hpp"
 
@@ -37,7 +38,7 @@ inline constexpr unsigned kMasterInCdEventCount = 0x0014;
 inline constexpr unsigned kMasterRateControlCdEventCount = 0x0016;
 }  // namespace evt2
 
-class Evt2Decoder {
+class Evt2Decoder : public detail::RawDecoderBase {
  public:
   using Word = std::uint32_t;
   /// decode() writes only while at least this many output slots are free.
@@ -53,26 +54,17 @@ class Evt2Decoder {
   std::size_t decode(std::span<const Word> words, std::span<Event> out, std::size_t& words_consumed,
                      std::vector<TriggerEvent>* triggers = nullptr);
 
-  [[nodiscard]] const DecodeStats& stats() const noexcept { return stats_; }
-  [[nodiscard]] bool has_time_base() const noexcept { return have_time_base_; }
-  [[nodiscard]] TimeUs time_shift_us() const noexcept { return shift_; }
+  // stats(), has_time_base(), time_shift_us(): detail::RawDecoderBase.
 
  private:
-  std::uint32_t x_limit_;
-  std::uint32_t y_limit_;
-  bool time_shift_enabled_;
-  bool have_time_base_ = false;
-  std::uint32_t high_ = 0;      // last TIME_HIGH payload (t bits 33..6)
-  TimeUs base_ = 0;             // (wraps << 34 | high << 6) - shift
-  TimeUs shift_ = 0;
+  detail::Evt2Time time_;
   TimeUs last_t_;               // last CD event time, for time_backwards
   unsigned others_subtype_ = 0;
   bool others_pending_ = false;  // an OTHERS waits for its CONTINUED word
   unsigned imu_pending_ = 0;     // CONTINUED words still expected after an IMU word
-  DecodeStats stats_;
 };
 
-class Evt2Encoder {
+class Evt2Encoder : public detail::RawEncoderBase<std::uint32_t> {
  public:
   using Word = std::uint32_t;
   /// Largest trigger channel id the format can carry.
@@ -90,24 +82,12 @@ class Evt2Encoder {
   /// Nothing is pending in EVT 2.0; present so that all RAW encoders have the same interface.
   void finish() noexcept {}
 
-  [[nodiscard]] std::span<const Word> words() const noexcept { return {buf_.data(), size_}; }
-  void clear_words() noexcept { size_ = 0; }
-  [[nodiscard]] std::uint64_t events_encoded() const noexcept { return events_; }
+  // words(), clear_words(), events_encoded(): detail::RawEncoderBase.
 
  private:
-  Word* reserve(Word* p, std::size_t n);
   Word* advance_time(Word* p, TimeUs t);
-  [[noreturn]] void fail(Word* p, std::uint64_t index, const std::string& what);
 
-  Geometry geometry_;
-  std::string file_;
-  std::vector<Word> buf_;
-  std::size_t size_ = 0;
-  std::uint64_t events_ = 0;
-  std::uint64_t triggers_ = 0;
-  bool started_ = false;
   std::int64_t high_ = 0;  // t >> 6 as the decoder knows it, including the wrap count
-  TimeUs t_ = 0;           // time of the last event or trigger
 };
 
 }  // namespace evlink::io

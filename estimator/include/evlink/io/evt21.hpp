@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "evlink/core/event.hpp"
+#include "evlink/io/detail/raw_codec.hpp"
 #include "evlink/io/event_stream.hpp"
 #include "evlink/io/raw_header.hpp"
 
@@ -35,7 +36,7 @@ inline constexpr unsigned kMasterInCdEventCount = 0x0014;
 inline constexpr unsigned kMasterRateControlCdEventCount = 0x0016;
 }  // namespace evt21
 
-class Evt21Decoder {
+class Evt21Decoder : public detail::RawDecoderBase {
  public:
   using Word = std::uint64_t;
   /// decode() writes only while at least this many output slots are free (one word's worth).
@@ -51,24 +52,15 @@ class Evt21Decoder {
   std::size_t decode(std::span<const Word> words, std::span<Event> out, std::size_t& words_consumed,
                      std::vector<TriggerEvent>* triggers = nullptr);
 
-  [[nodiscard]] const DecodeStats& stats() const noexcept { return stats_; }
-  [[nodiscard]] bool has_time_base() const noexcept { return have_time_base_; }
-  [[nodiscard]] TimeUs time_shift_us() const noexcept { return shift_; }
+  // stats(), has_time_base(), time_shift_us(): detail::RawDecoderBase.
 
  private:
   bool legacy_;
-  std::uint32_t x_limit_;
-  std::uint32_t y_limit_;
-  bool time_shift_enabled_;
-  bool have_time_base_ = false;
-  std::uint32_t high_ = 0;  // last TIME_HIGH payload (t bits 33..6)
-  TimeUs base_ = 0;         // (wraps << 34 | high << 6) - shift
-  TimeUs shift_ = 0;
+  detail::Evt2Time time_;
   TimeUs last_t_;
-  DecodeStats stats_;
 };
 
-class Evt21Encoder {
+class Evt21Encoder : public detail::RawEncoderBase<std::uint64_t> {
  public:
   using Word = std::uint64_t;
   /// Largest trigger channel id the format can carry.
@@ -86,34 +78,17 @@ class Evt21Encoder {
   /// Emits the pending vector word. Call once after the last event.
   void finish();
 
-  /// Words produced so far (64-bit little-endian value of the 8 bytes to store).
-  [[nodiscard]] std::span<const Word> words() const noexcept { return {buf_.data(), size_}; }
-  void clear_words() noexcept { size_ = 0; }
-  [[nodiscard]] std::uint64_t events_encoded() const noexcept { return events_; }
+  // words() (each the 64-bit little-endian value of the 8 bytes to store), clear_words(),
+  // events_encoded(): detail::RawEncoderBase.
 
  private:
-  Word* reserve(Word* p, std::size_t n);
   Word* advance_time(Word* p, TimeUs t);
   Word* flush_group(Word* p);
   [[nodiscard]] Word store(std::uint32_t high_half, std::uint32_t low_half) const noexcept;
-  [[noreturn]] void fail(Word* p, std::uint64_t index, const std::string& what);
 
   bool legacy_;
-  Geometry geometry_;
-  std::string file_;
-  std::vector<Word> buf_;
-  std::size_t size_ = 0;
-  std::uint64_t events_ = 0;
-  std::uint64_t triggers_ = 0;
-  bool started_ = false;
   std::int64_t high_ = 0;  // t >> 6 as the decoder knows it, including the wrap count
-  TimeUs t_ = 0;
-  bool group_open_ = false;
-  std::uint32_t group_y_ = 0;
-  std::uint32_t group_p_ = 0;
-  std::uint32_t group_block_ = 0;
-  std::uint32_t group_mask_ = 0;
-  std::uint32_t group_last_bit_ = 0;
+  detail::EventGroup group_;
 };
 
 }  // namespace evlink::io

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "evlink/core/event.hpp"
+#include "evlink/io/detail/raw_codec.hpp"
 #include "evlink/io/event_stream.hpp"
 #include "evlink/io/raw_header.hpp"
 
@@ -45,7 +46,7 @@ inline constexpr unsigned kMasterInCdEventCount = 0x014;
 inline constexpr unsigned kMasterRateControlCdEventCount = 0x016;
 }  // namespace evt3
 
-class Evt3Decoder {
+class Evt3Decoder : public detail::RawDecoderBase {
  public:
   using Word = std::uint16_t;
   /// decode() writes only while at least this many output slots are free.
@@ -64,22 +65,13 @@ class Evt3Decoder {
   std::size_t decode(std::span<const Word> words, std::span<Event> out, std::size_t& words_consumed,
                      std::vector<TriggerEvent>* triggers = nullptr);
 
-  [[nodiscard]] const DecodeStats& stats() const noexcept { return stats_; }
-  /// True once the first TIME_HIGH has been seen (words before it are skipped).
-  [[nodiscard]] bool has_time_base() const noexcept { return have_time_base_; }
-  /// What is subtracted from the sensor time (0 without time shift or before the time base).
-  [[nodiscard]] TimeUs time_shift_us() const noexcept { return shift_; }
+  // stats(), has_time_base(), time_shift_us(): detail::RawDecoderBase.
 
  private:
-  std::uint32_t x_limit_;
-  std::uint32_t y_limit_;
-  bool time_shift_enabled_;
-  bool have_time_base_ = false;
   // Time: t = (loop << 24 | high << 12 | low) - shift.
   std::uint64_t loop_ = 0;
   std::uint32_t high_ = 0;
   std::uint32_t low_ = 0;
-  TimeUs shift_ = 0;
   TimeUs t_ = 0;
   // Row and vector state.
   std::uint32_t y_ = 0xFFF;  // no ADDR_Y seen yet: a slave-tagged row, always out of bounds
@@ -93,10 +85,9 @@ class Evt3Decoder {
   // time_backwards bookkeeping, per run of events sharing one time (see decode()).
   TimeUs last_event_t_;
   bool run_backwards_ = false;
-  DecodeStats stats_;
 };
 
-class Evt3Encoder {
+class Evt3Encoder : public detail::RawEncoderBase<std::uint16_t> {
  public:
   using Word = std::uint16_t;
   /// Largest trigger channel id the format can carry.
@@ -116,42 +107,21 @@ class Evt3Encoder {
   /// Emits the pending vector group. Call once after the last event.
   void finish();
 
-  /// Words produced so far and not yet cleared (host-endian values).
-  [[nodiscard]] std::span<const Word> words() const noexcept { return {buf_.data(), size_}; }
-  /// Forgets the words once the caller has stored them (keeps the capacity).
-  void clear_words() noexcept { size_ = 0; }
-  [[nodiscard]] std::uint64_t events_encoded() const noexcept { return events_; }
+  // words() (host-endian values), clear_words(), events_encoded(): detail::RawEncoderBase.
 
  private:
-  Word* reserve(Word* p, std::size_t n);
   Word* advance_time(Word* p, TimeUs t);
   Word* flush_group(Word* p);
-  [[noreturn]] void fail(Word* p, std::uint64_t index, const std::string& what);
 
-  Geometry geometry_;
-  std::string file_;
-  std::vector<Word> buf_;
-  std::size_t size_ = 0;
-  std::uint64_t events_ = 0;
-  std::uint64_t triggers_ = 0;
-  // What a decoder knows after the words written so far.
-  bool started_ = false;
+  // What a decoder knows after the words written so far (besides the base's started_ and t_).
   std::int64_t high_ = 0;  // t >> 12, including the wrap count
   std::uint32_t low_ = 0;
-  TimeUs t_ = 0;
   std::int32_t y_ = -1;
   // The decoder's vector base is reused only right after a vector (as the sensor does).
   bool base_valid_ = false;
   std::uint32_t base_x_ = 0;
   std::uint32_t vector_p_ = 0;
-  // The open group: consecutive events of one (t, y, p) in one 32-pixel block, increasing x.
-  bool group_open_ = false;
-  std::uint32_t group_y_ = 0;
-  std::uint32_t group_p_ = 0;
-  std::uint32_t group_block_ = 0;
-  std::uint32_t group_mask_ = 0;
-  std::uint32_t group_last_bit_ = 0;
-  std::uint32_t group_count_ = 0;
+  detail::EventGroup group_;
 };
 
 }  // namespace evlink::io
