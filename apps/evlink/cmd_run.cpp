@@ -38,6 +38,7 @@ struct RunOptions {
   bool quiet = false;
   double oracle_scale = 2.0;
   double oracle_floor_px = 2.5;
+  std::size_t transmitter = 0;
 };
 
 int run_run(const RunOptions& o) {
@@ -47,6 +48,7 @@ int run_run(const RunOptions& o) {
 
   testbed::RunConfig config;
   config.receivers = testbed::parse_receivers(o.trackers);
+  config.transmitter = o.transmitter;
   config.give_bit_rate = !o.estimate_bit_rate;
   if (!(o.warmup_ms >= 0.0) || o.warmup_ms > 1e6) throw ConfigError("--warmup-ms", "must be in [0, 1e6] ms");
   config.warmup_us = static_cast<TimeUs>(o.warmup_ms * 1000.0);
@@ -101,6 +103,9 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--estimate-bit-rate", opt->estimate_bit_rate, "let the decoder estimate the bit rate");
   cmd->add_option("--oracle-scale", opt->oracle_scale, "oracle region radius in true semi-axes")->capture_default_str();
   cmd->add_option("--oracle-floor", opt->oracle_floor_px, "smallest oracle region radius (px)")->capture_default_str();
+  cmd->add_option("--transmitter", opt->transmitter,
+                  "which transmitter (scenario order, from 0) the receivers decode and are scored on")
+      ->capture_default_str();
   cmd->add_flag("-q,--quiet", opt->quiet, "no progress bar");
   cmd->callback([opt] {
     const int rc = run_run(*opt);
