@@ -12,6 +12,8 @@
 // smallest CPU time over all iterations: the cost of the packet itself. floor_p99 ≈ floor_p50 says
 // the tracker has no data-dependent tail; p99 − floor_p99 is the machine's.
 //
+// bm_side_by_side runs both on the same packets, interleaved, and reports the EKF/GA-UKF ratios.
+//
 //   ./build/bench/tracker_bench --benchmark_counters_tabular=true
 #include <algorithm>
 #include <chrono>
@@ -136,6 +138,43 @@ void bm_ekf_packets(benchmark::State& state) {
   run_packets(state, tracker);
 }
 
+// The paper's comparison in one benchmark: both trackers on the same packets, interleaved packet by
+// packet (so machine noise hits both alike), reporting each one's p50/p99/max CPU time per packet
+// and the EKF/GA-UKF ratios of the medians and of the 99th percentiles.
+void bm_side_by_side(benchmark::State& state) {
+  const BlobSpec spec = circle_spec(static_cast<double>(state.range(0)));
+  const BlobStream stream = evlink::testing::generate_blob_events(spec);
+  const std::vector<BlobPacket> packets =
+      evlink::testing::split_packets(stream.events, spec.t0, spec.t0 + spec.duration_us, kPacketUs);
+  const BlobEstimate init = initial_of(spec);
+  evlink::estimator::GaUkf ga;
+  evlink::estimator::EkfTracker ekf(evlink::estimator::EkfTrackerConfig::spin_dot());
+  std::vector<double> ga_us;
+  std::vector<double> ekf_us;
+  std::uint64_t events = 0;
+  for (auto _ : state) {
+    ga.reset(init);
+    ekf.reset(init);
+    for (const BlobPacket& p : packets) {
+      const double c0 = thread_cpu_us();
+      ga.accept(p.events, p.t_end);
+      const double c1 = thread_cpu_us();
+      ekf.accept(p.events, p.t_end);
+      const double c2 = thread_cpu_us();
+      ga_us.push_back(c1 - c0);
+      ekf_us.push_back(c2 - c1);
+      events += p.events.size();
+    }
+    benchmark::DoNotOptimize(ga.estimate());
+    benchmark::DoNotOptimize(ekf.estimate());
+  }
+  percentile_counters(state, ga_us, "gaukf_");
+  percentile_counters(state, ekf_us, "ekf_");
+  state.counters["ratio_p50"] = state.counters["ekf_p50_us"].value / state.counters["gaukf_p50_us"].value;
+  state.counters["ratio_p99"] = state.counters["ekf_p99_us"].value / state.counters["gaukf_p99_us"].value;
+  state.SetItemsProcessed(static_cast<std::int64_t>(events));
+}
+
 // One packet of ~10^6 events (1000 edges × 1000 events in 4 ms) through the GA-UKF.
 void bm_gaukf_burst(benchmark::State& state) {
   BlobSpec spec;
@@ -164,5 +203,6 @@ void bm_gaukf_burst(benchmark::State& state) {
 BENCHMARK(bm_gaukf_packets)->Arg(1000)->Arg(2500)->Arg(5000)->Arg(10000)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(bm_ekf_packets)->Arg(1000)->Arg(2500)->Arg(5000)->Arg(10000)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(bm_gaukf_burst)->Unit(benchmark::kMillisecond);
+BENCHMARK(bm_side_by_side)->Arg(1000)->Arg(2500)->Arg(5000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
