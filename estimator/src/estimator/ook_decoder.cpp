@@ -109,6 +109,7 @@ const OokDecoder::Config& OokDecoder::validated(const Config& c) {
 
 void OokDecoder::reset() {
   level_ = 0.0;
+  level_on_ = 0.0;
   t_last_ = 0;
   have_event_ = false;
   t_first_ = 0;
@@ -119,6 +120,9 @@ void OokDecoder::reset() {
   theta_on_ = config_.adaptive_thresholds ? config_.initial_threshold : config_.theta_on;
   theta_off_ = config_.adaptive_thresholds ? -config_.initial_threshold : config_.theta_off;
   for (auto& b : bins_) b = {0, 0};
+  bin_lo_.fill(std::numeric_limits<float>::infinity());
+  hold_on_ = 0.0;
+  n_hold_on_ = 0;
   bin_head_ = -1;
   edges_.clear();
   unverified_ = false;
@@ -194,24 +198,33 @@ void OokDecoder::accept(EventSpan events) {
 
 void OokDecoder::process_event(TimeUs t, int sigma) {
   if (t >= deadline_) run_deadlines(t);
-  if (!have_event_) {
+  const bool first = !have_event_;
+  if (first) {
     have_event_ = true;
     t_first_ = t;
     level_ = 0.0;
+    level_on_ = 0.0;
     if (bin_origin_us_ > static_cast<double>(t) || bin_head_ < 0) bin_origin_us_ = static_cast<double>(t);
-  } else if (t > t_last_) {
+  }
+  double decayed = level_;  // L just before this event (the end of its decay since the last one)
+  if (!first && t > t_last_) {
     const TimeUs dt = t - t_last_;
     const double before_decay = level_;
-    level_ *= dt < static_cast<TimeUs>(kDecayTable) ? decay_[static_cast<std::size_t>(dt)]
-                                                     : std::exp(-alpha_per_us_ * static_cast<double>(dt));
+    const double before_decay_on = level_on_;
+    const double decay = dt < static_cast<TimeUs>(kDecayTable) ? decay_[static_cast<std::size_t>(dt)]
+                                                                : std::exp(-alpha_per_us_ * static_cast<double>(dt));
+    level_ *= decay;
+    level_on_ *= decay;
+    decayed = level_;
     // L(t) is continuous between events: a threshold it crossed while decaying is an edge at the
     // crossing time, not at this event (which may well be the first event of the next run).
-    if (config_.centred_thresholds) decay_crossing(t_last_, before_decay, level_);
-  } else {
+    if (config_.centred_thresholds) decay_crossing(t_last_, before_decay, level_, before_decay_on);
+  } else if (!first) {
     t = t_last_;  // out-of-order timestamps count as simultaneous with the previous event
   }
   t_last_ = t;
   level_ += config_.contrast * sigma;
+  if (sigma > 0) level_on_ += config_.contrast;
   if (config_.centred_thresholds && config_.adaptive_thresholds && state_ != 0 && !edges_.empty() &&
       static_cast<double>(t - edges_.back().t) > config_.idle_bits_for_end * period_us_) {
     // No edge for longer than any message allows: the learnt extrema no longer describe the
@@ -219,6 +232,8 @@ void OokDecoder::process_event(TimeUs t, int sigma) {
     // steady swing). Start learning them again.
     peak_on_ = peak_off_ = 0.0;
     n_peak_on_ = n_peak_off_ = 0;
+    n_hold_on_ = 0;
+    hold_on_ = 0.0;
     theta_on_ = config_.initial_threshold;
     theta_off_ = -config_.initial_threshold;
     run_extreme_ = level_;
@@ -231,19 +246,24 @@ void OokDecoder::process_event(TimeUs t, int sigma) {
   const auto bin = static_cast<std::int64_t>(std::floor((static_cast<double>(t) - bin_origin_us_) * bins_per_us_));
   if (bin > bin_head_) {
     const std::int64_t from = std::max(bin_head_ + 1, bin - static_cast<std::int64_t>(kBinCount) + 1);
-    for (std::int64_t i = from; i <= bin; ++i) bins_[static_cast<std::size_t>(i) % kBinCount] = {0, 0};
+    for (std::int64_t i = from; i <= bin; ++i) {
+      bins_[static_cast<std::size_t>(i) % kBinCount] = {0, 0};
+      bin_lo_[static_cast<std::size_t>(i) % kBinCount] = std::numeric_limits<float>::infinity();
+    }
     bin_head_ = bin;
   }
   if (bin >= 0 && bin > bin_head_ - static_cast<std::int64_t>(kBinCount)) {
-    auto& cell = bins_[static_cast<std::size_t>(bin) % kBinCount][sigma > 0 ? 0 : 1];
+    const auto u = static_cast<std::size_t>(bin) % kBinCount;
+    auto& cell = bins_[u][sigma > 0 ? 0 : 1];
     if (cell < std::numeric_limits<std::uint16_t>::max()) ++cell;
+    bin_lo_[u] = std::min(bin_lo_[u], static_cast<float>(std::min(decayed, level_)));
   }
 
   // Schmitt trigger with per-run extremum tracking (for the adaptive thresholds).
   int flip = 0;
   if (state_ >= 0 && level_ < theta_off_) {
     flip = -1;
-  } else if (state_ <= 0 && level_ > theta_on_) {
+  } else if (state_ <= 0 && level_ > theta_on_ && rise_backed(level_on_)) {
     flip = 1;
   }
   if (flip != 0) {
@@ -274,22 +294,71 @@ void OokDecoder::provisional_off_threshold() noexcept {
   const double a_off = n_peak_off_ > 0 ? peak_off_ : 0.0;
   if (state_ > 0 && (n_peak_on_ == 0 || run_extreme_ > a_on)) {
     const double mid = 0.5 * (run_extreme_ + a_off);
-    theta_off_ = mid - std::max(0.5 * (run_extreme_ - a_off) * config_.kappa, config_.min_threshold);
+    double raised = mid - std::max(0.5 * (run_extreme_ - a_off) * config_.kappa, config_.min_threshold);
+    if (n_hold_on_ > 0) {
+      // ... but not above the level long on runs hold (learn_hold) less the hysteresis
+      // half-width. This run's extremum may be a transient, not a grown swing: after a long dark
+      // run the pixels have fully relaxed and answer the next rising edge with an ON burst far
+      // above the level the lit LED then holds (emulated EVK4, 1 kHz: L peaks at 16-28 and
+      // settles at ~7.5). A threshold centred on the burst lies just below or above that level,
+      // and L settling from the burst, or a dip of the level, read as the LED switching off.
+      const double half = std::max(0.5 * (a_on - a_off) * config_.kappa, config_.min_threshold);
+      raised = std::min(raised, std::max(theta_off_, hold_on_ - half));
+    }
+    theta_off_ = raised;
   } else if (state_ < 0 && n_peak_off_ > 0 && run_extreme_ < a_off) {
     const double mid = 0.5 * (a_on + run_extreme_);
     theta_on_ = mid + std::max(0.5 * (a_on - run_extreme_) * config_.kappa, config_.min_threshold);
   }
 }
 
-void OokDecoder::decay_crossing(TimeUs t_from, double from, double to) {
+void OokDecoder::learn_hold(TimeUs t_rise, TimeUs t_fall) noexcept {
+  // The level an on run holds: the lowest L (continuous L(t), per count bin) from one bit after
+  // its rising edge (past the ON burst) to half a bit before its falling edge (before the fall
+  // itself), from runs long enough for that stretch to last a bit period. The lowest, not the
+  // mean: a threshold must stay below the dips of the level. Averaged over runs like A+/-.
+  // Cost: one pass over the run's bins per falling edge, none per event.
+  const double T = period_us_;
+  const double from = static_cast<double>(t_rise) + T;
+  const double to = static_cast<double>(t_fall) - 0.5 * T;
+  if (to - from < T || bin_head_ < 0) return;
+  const std::int64_t oldest = std::max<std::int64_t>(bin_head_ - static_cast<std::int64_t>(kBinCount) + 1, 0);
+  const std::int64_t i0 = std::max(oldest, static_cast<std::int64_t>(std::ceil((from - bin_origin_us_) * bins_per_us_)));
+  const std::int64_t i1 = std::min(bin_head_, static_cast<std::int64_t>(std::floor((to - bin_origin_us_) * bins_per_us_)) - 1);
+  double low = std::numeric_limits<double>::infinity();
+  for (std::int64_t i = i0; i <= i1; ++i) {
+    low = std::min(low, static_cast<double>(bin_lo_[static_cast<std::size_t>(i) % kBinCount]));
+  }
+  if (!std::isfinite(low)) return;
+  ++n_hold_on_;
+  hold_on_ += std::max(config_.peak_ema_beta, 1.0 / static_cast<double>(n_hold_on_)) * (low - hold_on_);
+}
+
+bool OokDecoder::rise_backed(double level_on) const noexcept {
+  // Only a brightening makes ON events, so a rising edge must be made of them: the ON events
+  // alone (their own leaky integral L_on, same alpha and c) must amount to half the hysteresis
+  // band. A bright LED close by answers a falling edge with an OFF tail lasting ~2 bits (the
+  // pixels' OFF response relaxes slowly) and a rising edge with a short ON burst: A- lies far
+  // below -A+ and the centred theta_on below 0. In a long dark run, once the tail has ended,
+  // L returns towards 0 through that theta_on with no ON event at all, which read as the LED
+  // switching on: a space (0100000) came out as '#' (0100011). A real rise after such a run,
+  // or after a short one (L climbing from deep below 0), has L_on far above the bound.
+  // Whenever theta_on >= half the band this is implied (L_on >= L > theta_on), so the test only
+  // acts when theta_on is low or negative. Paper mode: theta_on > 0, implied likewise.
+  return !config_.centred_thresholds || level_on >= 0.5 * (theta_on_ - theta_off_);
+}
+
+void OokDecoder::decay_crossing(TimeUs t_from, double from, double to, double from_on) {
   // Pure decay moves L monotonically towards 0, so only a threshold of the same sign as L can be
-  // crossed: a falling edge when θ_off > 0, a rising one when θ_on < 0 (centred thresholds only).
+  // crossed: a falling edge when θ_off > 0, a rising one when θ_on < 0 (centred thresholds only),
+  // the latter only if the ON events carry it (rise_backed; L_on decays by the same factor).
   int flip = 0;
   double threshold = 0.0;
   if (state_ > 0 && theta_off_ > 0.0 && from >= theta_off_ && to < theta_off_) {
     flip = -1;
     threshold = theta_off_;
-  } else if (state_ < 0 && theta_on_ < 0.0 && from <= theta_on_ && to > theta_on_) {
+  } else if (state_ < 0 && theta_on_ < 0.0 && from <= theta_on_ && to > theta_on_ &&
+             rise_backed(from_on * (theta_on_ / from))) {
     flip = 1;
     threshold = theta_on_;
   }
@@ -332,6 +401,9 @@ void OokDecoder::schmitt_flip(TimeUs t, int flip) {
       theta_off_ = std::min(config_.kappa * peak_off_, -config_.min_threshold);
     }
   }
+  if (learn_run && config_.centred_thresholds && config_.adaptive_thresholds && state_ > 0 && !edges_.empty()) {
+    learn_hold(edges_.back().t, t);
+  }
   const int before = state_;
   state_ = flip;
   run_extreme_ = level_;
@@ -349,7 +421,7 @@ void OokDecoder::flush(TimeUs now) {
     const double decayed = level_ * (dt < static_cast<TimeUs>(kDecayTable)
                                          ? decay_[static_cast<std::size_t>(dt)]
                                          : std::exp(-alpha_per_us_ * static_cast<double>(dt)));
-    decay_crossing(t_last_, level_, decayed);
+    decay_crossing(t_last_, level_, decayed, level_on_);
   }
   if (now >= deadline_) run_deadlines(now);
 }

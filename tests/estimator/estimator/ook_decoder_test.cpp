@@ -1,6 +1,7 @@
 // OokDecoder: configuration checks, the Schmitt trigger, seeded synthetic blinking streams at
 // 1, 5 and 10 kHz (exact text, bit-rate estimation, glitches, gaps, message boundaries, both frame
-// formats, streaming invariance) and the two real recordings of Wang et al. (IROS 2022).
+// formats, streaming invariance, a bright LED's slow OFF tails and ON bursts) and the two real
+// recordings of Wang et al. (IROS 2022).
 #include "evlink/estimator/ook_decoder.hpp"
 
 #include <gtest/gtest.h>
@@ -10,10 +11,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
+#include <numbers>
 #include <random>
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "evlink/core/error.hpp"
@@ -793,6 +797,153 @@ TEST(OokDecoderFraming, AnIdleGlitchIsNotACharacter) {
     }
   }
 }
+
+// ------------------------------------------------------------------------------------------
+// A very bright LED close by (emulated EVK4 at 2-5 m, 1 kHz). Its pixels answer a rising edge with
+// a short ON burst but relax slowly after a falling edge: the OFF events come as a tail lasting
+// ~2 bits, several times as many as the ON events of a rise, and the tail stops when the LED
+// lights again. L then dips far below 0 after every fall (A- << -A+), the centred thresholds sit
+// below 0, and in a long dark run L returns towards 0 once the tail has ended.
+
+struct BrightLedSpec {
+  std::uint64_t seed = 1;
+  double bit_rate_hz = 1000.0;
+  double on_events = 100.0;      ///< mean ON burst per rising edge
+  double off_per_on = 3.0;       ///< OFF events per falling edge / ON events per rising edge
+  double on_tau_bits = 0.05;     ///< exponential spread of the ON burst (bits)
+  double off_tau_bits = 0.8;     ///< exponential spread of the OFF tail (bits): slow relaxation
+  double latency_bits = 0.03;    ///< delay of both responses after the edge (bits)
+  double noise_rate_hz = 2000.0; ///< background events per second, random polarity
+};
+
+std::vector<PolarityEvent> bright_led_events(const std::vector<std::uint8_t>& bits, const BrightLedSpec& s) {
+  std::mt19937_64 rng(s.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::bernoulli_distribution coin(0.5);
+  const double T = 1e6 / s.bit_rate_hz;
+  const double t0 = 1000.0;
+  std::vector<std::pair<double, int>> edges;  // (time, new line state)
+  int prev = 1;
+  for (std::size_t k = 0; k < bits.size(); ++k) {
+    const int b = bits[k] != 0 ? 1 : 0;
+    if (b == prev) continue;
+    prev = b;
+    edges.emplace_back(t0 + static_cast<double>(k) * T + 0.01 * T * gauss(rng), b);
+  }
+  std::vector<PolarityEvent> out;
+  auto emit = [&](double t, int p) {
+    out.push_back(PolarityEvent{static_cast<TimeUs>(std::floor(t)), static_cast<std::int8_t>(p)});
+  };
+  std::exponential_distribution<double> fast(1.0 / (s.on_tau_bits * T));
+  std::exponential_distribution<double> slow(1.0 / (s.off_tau_bits * T));
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    const double te = edges[i].first + s.latency_bits * T;
+    const double next = i + 1 < edges.size() ? edges[i + 1].first : std::numeric_limits<double>::infinity();
+    if (edges[i].second != 0) {
+      const int n = std::poisson_distribution<int>(s.on_events)(rng);
+      for (int j = 0; j < n; ++j) emit(te + fast(rng), 1);
+    } else {
+      const int n = std::poisson_distribution<int>(s.on_events * s.off_per_on)(rng);
+      for (int j = 0; j < n; ++j) {
+        const double t = te + slow(rng);
+        if (t < next) emit(t, -1);  // the tail ends when the LED lights again
+      }
+    }
+  }
+  const double t_end = t0 + static_cast<double>(bits.size()) * T;
+  std::exponential_distribution<double> gap(s.noise_rate_hz * 1e-6);
+  for (double t = t0 + gap(rng); t < t_end; t += gap(rng)) emit(t, coin(rng) ? 1 : -1);
+  std::stable_sort(out.begin(), out.end(), [](const PolarityEvent& a, const PolarityEvent& b) { return a.t < b.t; });
+  return out;
+}
+
+class OokDecoderBrightLed : public ::testing::TestWithParam<double> {};
+
+TEST_P(OokDecoderBrightLed, LongDarkRunAfterASlowOffTailStaysDark) {
+  // GIVEN text full of spaces (0100000: five 0s in a row) sent by a bright LED with slow OFF tails
+  const double f = GetParam();
+  const std::string text = "The farthest known star ever observed from Earth is called Earendel, and the light we see";
+  const std::vector<std::uint8_t> bits = encode_message(text, FrameFormat::kUart7E2MsbFirst, 20, 20);
+  for (const std::uint64_t seed : {1U, 2U, 3U, 4U}) {
+    BrightLedSpec s;
+    s.seed = seed;
+    s.bit_rate_hz = f;
+    // WHEN the tracked pipeline's decoder (centred thresholds) decodes it
+    const std::string got = decode_stream(bright_led_events(bits, s), f, true);
+    // THEN the 0s of a long dark run stay 0s: L returning to 0 after the tail is not a rising
+    // edge (before the fix a space came out as '#', 0100011, and most words were lost)
+    const TextScore sc = score_text(text, got);
+    EXPECT_GE(sc.character_accuracy, 0.97) << "f " << f << " seed " << seed << ": '" << got << "'";
+    EXPECT_GE(sc.word_accuracy, 0.9) << "f " << f << " seed " << seed << ": '" << got << "'";
+    EXPECT_EQ(std::count(got.begin(), got.end(), '#'), 0) << "f " << f << " seed " << seed << ": '" << got << "'";
+  }
+}
+
+TEST_P(OokDecoderBrightLed, BurstAfterALongDarkRunIsNotAFallingEdge) {
+  // GIVEN a moving LED (ON events at a steady rate while lit: L holds c r / alpha) whose pixels,
+  // fully relaxed after a long dark run, answer the next rising edge with a burst of ON events
+  // that lifts L far above that level; first 2-0/5-1 runs to learn from, then 6-0/6-1 runs
+  const double f = GetParam();
+  const double T = 1e6 / f;
+  std::vector<std::uint8_t> bits(20, 1);
+  for (int r = 0; r < 12; ++r) {
+    bits.insert(bits.end(), 2, 0);
+    bits.insert(bits.end(), 5, 1);
+  }
+  for (int r = 0; r < 4; ++r) {
+    bits.insert(bits.end(), 6, 0);
+    bits.insert(bits.end(), 6, 1);
+  }
+  int transitions = 0;
+  for (std::size_t k = 1; k < bits.size(); ++k) transitions += bits[k] != bits[k - 1] ? 1 : 0;
+  const double rate_per_us = 0.2 * f / 1000.0;  // the same L in every bit-rate case
+  const OokDecoder::Config cfg = [&] {
+    OokDecoder::Config c;
+    c.bit_rate_hz = f;
+    c.centred_thresholds = true;
+    c.trace_capacity = 1 << 20;
+    return c;
+  }();
+  const double held = cfg.contrast * rate_per_us / (2.0 * std::numbers::pi * cfg.corner_fraction / T);
+  for (const std::uint64_t seed : {1U, 2U, 3U, 4U}) {
+    std::mt19937_64 rng(seed);
+    std::vector<PolarityEvent> ev;
+    std::exponential_distribution<double> gap(rate_per_us);
+    for (double t = gap(rng); t < static_cast<double>(bits.size()) * T; t += gap(rng)) {
+      if (bits[static_cast<std::size_t>(t / T)] != 0) ev.push_back({static_cast<TimeUs>(t), 1});
+    }
+    std::exponential_distribution<double> spread(1.0 / (0.1 * T));
+    int dark = 0;
+    for (std::size_t k = 0; k < bits.size(); ++k) {
+      if (bits[k] == 0) {
+        ++dark;
+        continue;
+      }
+      if (dark >= 4) {
+        const int n = std::poisson_distribution<int>(300)(rng);
+        for (int i = 0; i < n; ++i) ev.push_back({static_cast<TimeUs>(static_cast<double>(k) * T + spread(rng)), 1});
+      }
+      dark = 0;
+    }
+    std::stable_sort(ev.begin(), ev.end(), [](const PolarityEvent& a, const PolarityEvent& b) { return a.t < b.t; });
+    // WHEN it is decoded with the centred thresholds
+    OokDecoder d(cfg);
+    d.accept(ev);
+    d.finish();
+    // THEN every transition is one edge (plus the first rise from the unknown state): L settling
+    // from a burst is not the LED switching off, because the off threshold stays below the level
+    // the lit LED holds (before the fix each burst left a false fall and rise)
+    EXPECT_EQ(d.stats().edges, static_cast<std::uint64_t>(transitions + 1)) << "f " << f << " seed " << seed;
+    double highest_off = -1e9;
+    for (const SignalSample& smp : d.trace()) highest_off = std::max(highest_off, static_cast<double>(smp.theta_off));
+    EXPECT_LT(highest_off, held) << "f " << f << " seed " << seed;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(OokBitRates, OokDecoderBrightLed, ::testing::Values(1000.0, 5000.0, 10000.0),
+                         [](const ::testing::TestParamInfo<double>& i) {
+                           return std::to_string(static_cast<int>(i.param)) + "Hz";
+                         });
 
 }  // namespace
 }  // namespace evlink::estimator

@@ -53,10 +53,18 @@
 //   thresholds never see a short 0. In this mode a stream may be joined mid-message: the first
 //   falling edge may start a message, but that lock is verified by two clean frames in a row;
 //   failed frames of an unverified lock are dropped and re-framed from the next falling edge.
+//   Two guards keep the thresholds off the levels L settles at in long runs, which a bright LED
+//   (very bright pixel response, slow OFF relaxation) otherwise puts them across:
+//   (a) a rising edge needs ON events: their own leaky integral L_on must reach half the
+//       hysteresis band, so L returning to 0 after a long OFF tail (theta_on < 0) is no edge;
+//   (b) the provisional off threshold (a run swinging past the learnt A+) stays below the level
+//       long on runs hold, less the half-width, so the ON burst after a long dark run does not
+//       lift it to where L settling to the lit level reads as a falling edge.
 // - A frame that is only idle line (a glitch read as a start bit, framing as DEL with the start
 //   bit low for less than half a bit; e.g. at the end of a stream) is not a character.
-// Hot path per event: one exp (skipped for equal timestamps), a few compares and a count-bin
-// increment; no allocation (edges, counts and the trace live in fixed-capacity rings).
+// Hot path per event: one exp (skipped for equal timestamps; shared by L and L_on), a few
+// compares and a count-bin update; no allocation (edges, counts, bin minima of L and the trace
+// live in fixed-capacity rings).
 #pragma once
 
 #include <array>
@@ -229,7 +237,9 @@ class OokDecoder {
 
   [[nodiscard]] static const Config& validated(const Config& config);
   void process_event(TimeUs t, int sigma);
-  void decay_crossing(TimeUs t_from, double from, double to);
+  void decay_crossing(TimeUs t_from, double from, double to, double from_on);
+  [[nodiscard]] bool rise_backed(double level_on) const noexcept;
+  void learn_hold(TimeUs t_rise, TimeUs t_fall) noexcept;
   void schmitt_flip(TimeUs t, int flip);
   void provisional_off_threshold() noexcept;
   void start_rate(double period_us, TimeUs t0);
@@ -265,6 +275,7 @@ class OokDecoder {
 
   // leaky integrator + Schmitt trigger
   double level_ = 0.0;
+  double level_on_ = 0.0;  // L_on: leaky integral of the ON events alone (same alpha and c as L)
   TimeUs t_last_ = 0;
   bool have_event_ = false;
   TimeUs t_first_ = 0;
@@ -276,6 +287,8 @@ class OokDecoder {
   std::uint64_t n_peak_off_ = 0;
   double theta_on_ = 0.0;
   double theta_off_ = 0.0;
+  double hold_on_ = 0.0;         // EMA of the level long on runs hold (learn_hold; centred mode)
+  std::uint64_t n_hold_on_ = 0;
   bool restart_ = false;  // thresholds were re-learnt: the next falling edge may start a message
   bool skip_run_ = false;    // centred: do not learn the extrema from the run in progress
   bool unverified_ = false;  // the current message started on a guessed edge (mid-stream join)
@@ -287,6 +300,7 @@ class OokDecoder {
 
   // event counts in bins of T/kBinsPerBit (for the count statistics)
   std::array<std::array<std::uint16_t, 2>, kBinCount> bins_{};
+  std::array<float, kBinCount> bin_lo_{};  // lowest L in each bin (continuous L(t), for learn_hold)
   double bin_origin_us_ = 0.0;
   double bin_width_us_ = 1.0;
   double bins_per_us_ = 1.0;
