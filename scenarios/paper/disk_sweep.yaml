@@ -11,3 +11,5 @@ axes:
       - {name: 1khz, set: {bit_rate_hz: 1000, duration_us: 1200000}}
       - {name: 5khz, set: {bit_rate_hz: 5000, duration_us: 250000}}
       - {name: 10khz, set: {bit_rate_hz: 10000, duration_us: 125000}}
+  - key: seed
+    values: [11, 12, 13]

@@ -12,3 +12,5 @@ axes:
       - {name: normal_2.5khz, set: {led: normal, bit_rate_hz: 2500}}
       - {name: normal_5khz, set: {led: normal, bit_rate_hz: 5000}}
       - {name: normal_10khz, set: {led: normal, bit_rate_hz: 10000}}
+  - key: seed
+    values: [21, 22, 23]
