@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <map>
+#include <optional>
 #include <vector>
 
 #include "evlink/estimator/framing.hpp"
@@ -48,14 +49,17 @@ void bm_pipeline(benchmark::State& state, TrackerKind kind) {
   c.decoder.bit_rate_hz = rate;
   c.keep_packet_records = false;
   std::size_t chars = 0;
+  std::optional<Pipeline> p;
   for (auto _ : state) {
-    // Construction allocates the per-pixel tables once (tens of MB); a receiver does it at start-up.
+    // Construction allocates the per-pixel tables once (tens of MB) and destruction frees them; a
+    // receiver does both once, at start-up and shut-down, so neither is timed.
     state.PauseTiming();
-    Pipeline p(c);
+    p.reset();
+    p.emplace(c);
     state.ResumeTiming();
-    p.accept(events);
-    p.finish();
-    chars = p.chars().size();
+    p->accept(events);
+    p->finish();
+    chars = p->chars().size();
     benchmark::DoNotOptimize(chars);
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(events.size()));
