@@ -27,23 +27,28 @@ transmitters:
 )";
 
 TEST(Sweep, PaperDiskSweepIsTheSpeedTable) {
+  // 5 speeds × 3 bit rates × 3 seeds, the last axis varying fastest.
   const Sweep s = load_sweep(fs::path(EVLINK_SOURCE_DIR) / "scenarios/paper/disk_sweep.yaml");
-  ASSERT_EQ(s.runs.size(), 15u);
+  ASSERT_EQ(s.runs.size(), 45u);
   std::set<std::string> ids;
   for (const SweepRun& r : s.runs) ids.insert(r.id);
-  EXPECT_EQ(ids.size(), 15u);
-  EXPECT_EQ(s.runs.front().id, "disk_speed_vs_bit_rate/speed_px_s=1500,1khz");
-  EXPECT_EQ(s.runs.back().id, "disk_speed_vs_bit_rate/speed_px_s=10000,10khz");
+  EXPECT_EQ(ids.size(), 45u);
+  EXPECT_EQ(s.runs.front().id, "disk_speed_vs_bit_rate/speed_px_s=1500,1khz,seed=11");
+  EXPECT_EQ(s.runs.back().id, "disk_speed_vs_bit_rate/speed_px_s=10000,10khz,seed=13");
+  EXPECT_EQ(s.runs[0].scenario.seed, 11u);
+  EXPECT_EQ(s.runs[1].scenario.seed, 12u);
   const Scenario& last = s.runs.back().scenario;
   EXPECT_DOUBLE_EQ(std::get<CircularMotionConfig>(last.transmitters[0].motion).speed_px_s, 10000.0);
   EXPECT_DOUBLE_EQ(last.transmitters[0].bit_rate_hz, 10000.0);
   EXPECT_EQ(last.duration_us, 125000);
+  EXPECT_EQ(last.seed, 13u);
 }
 
 TEST(Sweep, PaperRangeSweepCoversTwoToSixtyMetres) {
+  // 9 ranges × 5 LED cases × 3 seeds.
   const Sweep s = load_sweep(fs::path(EVLINK_SOURCE_DIR) / "scenarios/paper/range_sweep.yaml");
-  ASSERT_EQ(s.runs.size(), 9u * 5u);
-  const Scenario& far_bright = s.runs[8 * 5].scenario;
+  ASSERT_EQ(s.runs.size(), 9u * 5u * 3u);
+  const Scenario& far_bright = s.runs[8 * 5 * 3].scenario;
   EXPECT_EQ(far_bright.transmitters[0].led.type, LedType::kBright);
   EXPECT_DOUBLE_EQ(std::get<HandheldMotionConfig>(far_bright.transmitters[0].motion).range_m, 60.0);
 }
