@@ -95,14 +95,7 @@ void DenseEmulator::run_window(TimeUs w0_us, TimeUs w1_us, const EventSink& sink
         // v2e-style noise: one Bernoulli trial per pixel and frame.
         const NoiseField::FrameTrial noise =
             noise_.frame_trial(index, i0, t0, t1, PixelModel::kStreamDenseNoise, frame_);
-        if (noise.hit) {
-          const double in = i0 + (lux - i0) * (noise.t_us - t0) / (t1 - t0);
-          model_.step(s, index, noise.t_us, i0, in, out);
-          if (!model_.noise(s, index, noise.kind, noise.on, false, out)) ++stats_.noise_blind;
-          model_.step(s, index, t1, in, lux, out);
-        } else {
-          model_.step(s, index, t1, i0, lux, out);
-        }
+        step_with_trial(model_, s, index, t1, i0, lux, noise, out, stats_.noise_blind);
         lux_[r] = lux;
       }
     }

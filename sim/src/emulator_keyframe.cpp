@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <stdexcept>
 
 #include "evlink/core/error.hpp"
@@ -110,8 +109,6 @@ void KeyframeEmulator::key_interval(double ta, double tb) {
   }
   std::sort(nodes_.begin(), nodes_.end());
   nodes_.erase(std::unique(nodes_.begin(), nodes_.end()), nodes_.end());
-  while (!nodes_.empty() && nodes_.front() < ta) nodes_.erase(nodes_.begin());
-  while (!nodes_.empty() && nodes_.back() > tb) nodes_.pop_back();
   const std::size_t pieces = nodes_.size() - 1;
 
   // Transmitter samples at both ends of every node interval (one-sided at breakpoints), and the
@@ -148,14 +145,13 @@ void KeyframeEmulator::key_interval(double ta, double tb) {
 
   RawEventBuffer& out = output_.buffer();
   // One pixel over [ta, tb]: through the node intervals when lit, in one linear step otherwise,
-  // with its noise trial at tn (a node of its own).
+  // with its noise trial inside the piece that holds its instant.
   const auto run_pixel = [&](std::uint32_t index, bool lit) {
     PixelState& s = states_[index];
     const double b0 = static_cast<double>(bg_a_[index]);
     const double b1 = static_cast<double>(bg_b_[index]);
     const NoiseField::FrameTrial noise =
         noise_.frame_trial(index, b0, ta, tb, PixelModel::kStreamKeyframeNoise, key_);
-    const double tn = noise.hit ? noise.t_us : std::numeric_limits<double>::infinity();
     const double px = static_cast<double>(index % static_cast<std::uint32_t>(width));
     const double py = static_cast<double>(index / static_cast<std::uint32_t>(width));
     const auto light = [&](double t, std::size_t p, bool at_end) {
@@ -179,17 +175,8 @@ void KeyframeEmulator::key_interval(double ta, double tb) {
     for (std::size_t p = 0; p < n_pieces; ++p) {
       const double t0 = lit ? nodes_[p] : ta;
       const double t1 = lit ? nodes_[p + 1] : tb;
-      const double i0 = light(t0, p, false);
-      const double i1 = light(t1, p, true);
-      if (tn >= t0 && tn < t1) {
-        // The noise event, at the light interpolated inside this piece.
-        const double in = i0 + (i1 - i0) * (tn - t0) / (t1 - t0);
-        model_.step(s, index, tn, i0, in, out);
-        if (!model_.noise(s, index, noise.kind, noise.on, false, out)) ++stats_.noise_blind;
-        model_.step(s, index, t1, in, i1, out);
-      } else {
-        model_.step(s, index, t1, i0, i1, out);
-      }
+      // (the noise event, if any, goes in the piece that holds its instant)
+      step_with_trial(model_, s, index, t1, light(t0, p, false), light(t1, p, true), noise, out, stats_.noise_blind);
       ++stats_.steps;
     }
   };

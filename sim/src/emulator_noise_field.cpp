@@ -99,6 +99,19 @@ NoiseField::FrameTrial NoiseField::frame_trial(std::uint32_t index, double lux, 
   return out;
 }
 
+void step_with_trial(const PixelModel& model, PixelState& s, std::uint32_t index, double t1, double i0, double i1,
+                     const NoiseField::FrameTrial& trial, RawEventBuffer& out, std::uint64_t& noise_blind) {
+  const double t0 = s.t;
+  if (!trial.hit || trial.t_us < t0 || trial.t_us >= t1) {
+    model.step(s, index, t1, i0, i1, out);
+    return;
+  }
+  const double in = i0 + (i1 - i0) * (trial.t_us - t0) / (t1 - t0);
+  model.step(s, index, trial.t_us, i0, in, out);
+  if (!model.noise(s, index, trial.kind, trial.on, false, out)) ++noise_blind;
+  model.step(s, index, t1, in, i1, out);
+}
+
 void NoiseField::tabulate_rates() {
   const std::size_t n = static_cast<std::size_t>(geometry_.width) * geometry_.height;
   leak_hz_.resize(n);

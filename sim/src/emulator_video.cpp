@@ -55,14 +55,7 @@ void VideoEmulator::add_frame(std::span<const float> lux, double t_us, const Eve
     const double i0 = static_cast<double>(lux_[index]);
     const double i1 = static_cast<double>(lux[index]);
     const NoiseField::FrameTrial noise = noise_.frame_trial(index, i0, t0, t_us, PixelModel::kStreamDenseNoise, frame_);
-    if (noise.hit) {
-      const double in = i0 + (i1 - i0) * (noise.t_us - t0) / (t_us - t0);
-      model_.step(s, index, noise.t_us, i0, in, out);
-      if (!model_.noise(s, index, noise.kind, noise.on, false, out)) ++stats_.noise_blind;
-      model_.step(s, index, t_us, in, i1, out);
-    } else {
-      model_.step(s, index, t_us, i0, i1, out);
-    }
+    step_with_trial(model_, s, index, t_us, i0, i1, noise, out, stats_.noise_blind);
     lux_[index] = lux[index];
   }
   stats_.steps += states_.size();

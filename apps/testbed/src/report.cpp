@@ -472,12 +472,7 @@ class ReportBuilder {
         doc_.heading(3, std::string(m.name) + ", " + tr);
         doc_.table(pivot_table(p, "speed (px/s) \\ bit rate", m.f));
         if (m.get == metrics[0].get && speed_varies && opt_.plots) {
-          LineChart::Config cfg;
-          cfg.width_px = opt_.plot_width_px;
-          cfg.height_px = opt_.plot_height_px;
-          cfg.title = "Word accuracy vs speed (" + tr + ")";
-          cfg.x_label = "speed (px/s)";
-          cfg.y_label = "word accuracy";
+          LineChart::Config cfg = chart_config("Word accuracy vs speed (" + tr + ")", "speed (px/s)", "word accuracy");
           cfg.y_min = 0.0;
           cfg.y_max = 1.0;
           plot(cfg, pivot_series(p), "word_accuracy_vs_speed_" + file_token(tr) + ".png",
@@ -496,12 +491,7 @@ class ReportBuilder {
       doc_.heading(3, "Word accuracy, " + tr);
       doc_.table(pivot_table(p, "range (m) \\ LED, bit rate", fmt_acc));
       if (opt_.plots) {
-        LineChart::Config cfg;
-        cfg.width_px = opt_.plot_width_px;
-        cfg.height_px = opt_.plot_height_px;
-        cfg.title = "Word accuracy vs range (" + tr + ")";
-        cfg.x_label = "range (m)";
-        cfg.y_label = "word accuracy";
+        LineChart::Config cfg = chart_config("Word accuracy vs range (" + tr + ")", "range (m)", "word accuracy");
         cfg.y_min = 0.0;
         cfg.y_max = 1.0;
         plot(cfg, pivot_series(p), "word_accuracy_vs_range_" + file_token(tr) + ".png",
@@ -564,12 +554,7 @@ class ReportBuilder {
         series.push_back(std::move(a));
         series.push_back(std::move(b));
       }
-      LineChart::Config cfg;
-      cfg.width_px = opt_.plot_width_px;
-      cfg.height_px = opt_.plot_height_px;
-      cfg.title = "Processing time per packet vs bit rate";
-      cfg.x_label = "bit rate (Hz)";
-      cfg.y_label = "time per packet (µs)";
+      LineChart::Config cfg = chart_config("Processing time per packet vs bit rate", "bit rate (Hz)", "time per packet (µs)");
       cfg.log_x = log_axis(series);
       plot(cfg, std::move(series), "processing_time_vs_bit_rate.png",
            "Processing time per packet vs bit rate: p50 solid, p99 dashed");
@@ -604,6 +589,17 @@ class ReportBuilder {
       t.rows.push_back({r->run_id, r->tracker, std::to_string(r->seed), r->overrides, r->status});
     }
     doc_.table(std::move(t));
+  }
+
+  // The report's chart size with a title and axis labels.
+  [[nodiscard]] LineChart::Config chart_config(std::string title, std::string x_label, std::string y_label) const {
+    LineChart::Config cfg;
+    cfg.width_px = opt_.plot_width_px;
+    cfg.height_px = opt_.plot_height_px;
+    cfg.title = std::move(title);
+    cfg.x_label = std::move(x_label);
+    cfg.y_label = std::move(y_label);
+    return cfg;
   }
 
   void plot(const LineChart::Config& cfg, std::vector<PlotSeries> series, const std::string& name,

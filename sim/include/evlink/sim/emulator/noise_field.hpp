@@ -100,4 +100,12 @@ class NoiseField {
   std::vector<double> leak_hz_, shot_scale_, hot_hz_;  // tabulate_rates(); empty otherwise
 };
 
+/// Advances the pixel from s.t to t1 on a piece where its light goes linearly from i0 to i1 (lux),
+/// with the noise event of `trial` when it falls inside [s.t, t1): the pixel is stepped to the
+/// event's instant (light interpolated there), the event goes through it (lost while blind, then
+/// counted in noise_blind), and the rest of the piece follows. What the frame-based emulators do
+/// with each trial.
+void step_with_trial(const PixelModel& model, PixelState& s, std::uint32_t index, double t1, double i0, double i1,
+                     const NoiseField::FrameTrial& trial, RawEventBuffer& out, std::uint64_t& noise_blind);
+
 }  // namespace evlink::sim::emulator
