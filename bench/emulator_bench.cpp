@@ -151,11 +151,12 @@ void bm_paper_disk_10k(benchmark::State& state) {
   EmulatorConfig cfg = EmulatorConfig::evk4();
   // arg 1: the documented speed option max_ramp_relaxation = 0.2 (2 µs ramps as steps, ≈ 2 % fewer
   // signal events); arg 0: exact (the default config)
-  if (state.range(0) != 0) cfg.max_ramp_relaxation = 0.2;
+  if (state.range(0) == 1) cfg.max_ramp_relaxation = 0.2;
+  if (state.range(0) == 2) cfg = signal_only(cfg);
   SparseEmulator emu(cfg, src);
   run_chunks(state, emu, 100'000);
 }
-BENCHMARK(bm_paper_disk_10k)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(bm_paper_disk_10k)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // Camera ego-motion: scenarios/paper/ego_motion.yaml (1280×720, 15°/s pan and 0.2 m/s drift before a
 // textured wall) through make_emulator → KeyframeEmulator; every pixel is integrated per key frame.
@@ -199,6 +200,8 @@ int run_for(const char* name, double seconds, MakeSource make_source) {
   const EmulatorStats& st = emu.stats();
   std::printf("%s, %.0f s simulated: setup %.2f s, run %.2f s wall / %.2f s CPU, real-time factor %.1f (CPU)\n", name,
               seconds, build_s, run_s, cpu_s, seconds / cpu_s);
+  std::printf("pixel steps %llu (%.0f /s)\n", static_cast<unsigned long long>(st.steps),
+              static_cast<double>(st.steps) / seconds);
   std::printf("events %llu (%.0f /s): signal %llu, leak %llu, shot %llu, hot %llu; largest window %llu\n",
               static_cast<unsigned long long>(events), static_cast<double>(events) / seconds,
               static_cast<unsigned long long>(st.emitted[0]), static_cast<unsigned long long>(st.emitted[1]),

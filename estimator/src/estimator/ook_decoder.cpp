@@ -404,6 +404,17 @@ void OokDecoder::schmitt_flip(TimeUs t, int flip) {
   if (learn_run && config_.centred_thresholds && config_.adaptive_thresholds && state_ > 0 && !edges_.empty()) {
     learn_hold(edges_.back().t, t);
   }
+  if (config_.centred_thresholds && config_.adaptive_thresholds && flip < 0 && n_peak_off_ == 0) {
+    // The first fall after the stream start or a re-learn: no off run has been seen, so θ_on is
+    // still the initial threshold, far below the L of a lit LED (emulated EVK4, 1 kHz: L holds
+    // ~20 on the idle line). L decays from there for a while and every event of that decay lay
+    // above it: the fall was undone at once, the start bit of the first character lost. Centre
+    // the band on the run just ended and an off level of 0, as provisional_off_threshold() does
+    // for θ_off, so that only the next real rise ends the off run.
+    const double a_on = std::max(run_extreme_, n_peak_on_ > 0 ? peak_on_ : 0.0);
+    const double half = std::max(0.5 * a_on * config_.kappa, config_.min_threshold);
+    theta_on_ = std::max(theta_on_, 0.5 * a_on + half);
+  }
   const int before = state_;
   state_ = flip;
   run_extreme_ = level_;

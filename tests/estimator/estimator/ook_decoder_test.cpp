@@ -727,6 +727,42 @@ TEST(OokDecoderOnOnly, CentredThresholdsDecodeWhatSymmetricOnesCannot) {
   }
 }
 
+TEST(OokDecoderOnOnly, TheFirstCharacterAfterALitIdleLineIsKept) {
+  // GIVEN a lit idle line that keeps L far above the initial threshold (a moving LED: its leading
+  // edge fires ON events all the time) and pixels that go on firing ON events for a while after
+  // the light fell (emulated EVK4: a tail whose rate decays over ~0.3 bit), so that some arrive
+  // after L has crossed the provisional off threshold at the first start bit
+  for (const double f : {1000.0, 5000.0}) {
+    const std::vector<std::uint8_t> bits = encode_message(kOnOnlyText, FrameFormat::kUart7E2MsbFirst, 20, 16);
+    const double period_us = 1e6 / f;
+    int kept = 0;
+    for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+      std::mt19937_64 rng(seed);
+      std::uniform_real_distribution<double> unit(0.0, 1.0);
+      std::exponential_distribution<double> next_on(300.0 * f * 1e-6);
+      const double t_end = static_cast<double>(bits.size()) * period_us;
+      std::vector<PolarityEvent> ev;
+      double lit_until = 0.0;  // end of the last high bit so far
+      for (double t = next_on(rng); t < t_end; t += next_on(rng)) {
+        const auto k = static_cast<std::size_t>(t / period_us);
+        if (bits[k] != 0) lit_until = static_cast<double>(k + 1) * period_us;
+        const double keep = bits[k] != 0 ? 1.0 : std::exp(-(t - lit_until) / (0.3 * period_us));
+        if (unit(rng) < keep) ev.push_back({static_cast<TimeUs>(t), 1});
+      }
+      // WHEN the tracked pipeline's decoder (centred thresholds) decodes it
+      const std::string text = decode_stream(ev, f, true);
+      // THEN the first character is decoded too, not lost while the thresholds are learnt
+      if (text.rfind("The ", 0) == 0) {
+        ++kept;
+      } else {
+        std::printf("  %5.0f bit/s seed %llu: '%s'\n", f, static_cast<unsigned long long>(seed), text.c_str());
+      }
+    }
+    std::printf("[ measured ] %5.0f bit/s: first character kept in %d/10 streams\n", f, kept);
+    EXPECT_EQ(kept, 10) << "f " << f;
+  }
+}
+
 TEST(OokDecoderOnOnly, JoinsAStreamMidMessageAndResynchronises) {
   // A receiver that starts inside a message must not stay locked on a data edge: frames that fail
   // their checks are dropped and re-framed until two in a row pass.

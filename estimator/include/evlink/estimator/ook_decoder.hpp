@@ -60,6 +60,10 @@
 //   (b) the provisional off threshold (a run swinging past the learnt A+) stays below the level
 //       long on runs hold, less the half-width, so the ON burst after a long dark run does not
 //       lift it to where L settling to the lit level reads as a falling edge.
+//   A third keeps the first start bit: (c) at the first fall after the start or a re-learn (no
+//       off run seen yet) the upper threshold is centred like the provisional off one, on the
+//       run just ended and an off level of 0; left at initial_threshold, far below the L of a
+//       lit idle line, the ON events the pixels still fire after the light fell undid the fall.
 // - A frame that is only idle line (a glitch read as a start bit, framing as DEL with the start
 //   bit low for less than half a bit; e.g. at the end of a stream) is not a character.
 // Hot path per event: one exp (skipped for equal timestamps; shared by L and L_on), a few
