@@ -17,6 +17,11 @@ transmitters:
     fall_time_us: 2
     message_file: ../messages/earendel.txt
     repeats: 0
+    # The disk's LED blinks its text from the first instant, as on the paper's rig, where the
+    # camera starts recording a transmission already running: acquisition needs blinking, so
+    # with an idle lead-in (default 20 bits, 20 ms at 1 kbit/s) the 20 ms acquisition allowance
+    # (docs/metrics.md) would be spent on a steady LED no receiver can find.
+    lead_in_us: 0
     motion:
       type: circular
       centre_px: [640, 360]

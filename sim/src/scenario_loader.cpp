@@ -562,6 +562,7 @@ void read_blob_ukf(Section& est, const std::string& key, estimator::BlobUkfConfi
   c.initial_orientation_std_rad = s.number("initial_orientation_std_rad", "rad", c.initial_orientation_std_rad);
   c.initial_angular_rate_std_rad_per_s =
       s.number("initial_angular_rate_std_rad_per_s", "rad/s", c.initial_angular_rate_std_rad_per_s);
+  c.min_support_fraction = s.number("min_support_fraction", "fraction of the mean gated events", c.min_support_fraction);
   c.max_unsupported_packets = s.count<int>("max_unsupported_packets", "packets").value_or(c.max_unsupported_packets);
   c.max_position_std_px = s.number("max_position_std_px", "px", c.max_position_std_px);
   s.checked([&] { const Tracker probe(c); });

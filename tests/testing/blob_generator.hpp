@@ -203,6 +203,30 @@ struct TrackScore {
   bool all_finite = true;      ///< every estimate finite with semi_major >= semi_minor > 0
 };
 
+/// Adds ON events while the LED is dark, at rate_hz, uniform in a disc of radius_px centred
+/// behind_px behind the blob along its motion: the background a gate widened by coasting catches
+/// in a long dark run (emulated EVK4: noise and the stragglers of the pixels the LED just left).
+inline void add_dark_run_background(const BlobSpec& spec, BlobStream& stream, double rate_hz, double behind_px,
+                                    double radius_px, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::exponential_distribution<double> gap(rate_hz * 1e-6);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double t_end = static_cast<double>(spec.t0 + spec.duration_us);
+  for (double t = static_cast<double>(spec.t0) + gap(rng); t < t_end; t += gap(rng)) {
+    const BlobTruth g = blob_truth(spec, static_cast<TimeUs>(t));
+    if (g.led_on) continue;
+    const double speed = std::max(std::hypot(g.vx, g.vy), 1e-9);
+    const double r = radius_px * std::sqrt(unit(rng));
+    const double a = 2.0 * std::numbers::pi * unit(rng);
+    const double x = g.x - behind_px * g.vx / speed + r * std::cos(a);
+    const double y = g.y - behind_px * g.vy / speed + r * std::sin(a);
+    if (x < 0.0 || y < 0.0 || x >= spec.geometry.width || y >= spec.geometry.height) continue;
+    stream.events.push_back(Event{static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y), 1, 0, static_cast<TimeUs>(t)});
+    ++stream.noise_events;
+  }
+  std::stable_sort(stream.events.begin(), stream.events.end(), [](const Event& l, const Event& r2) { return l.t < r2.t; });
+}
+
 /// Feeds the packets of events to tracker (already reset) and scores each estimate() against
 /// blob_truth at the packet end. Duck-typed: TrackerT needs accept(EventSpan, TimeUs), estimate()
 /// returning x, y, semi_major, semi_minor, and lost().

@@ -37,6 +37,7 @@ void EuclideanUkf::reset(const BlobEstimate& initial) {
   failed_ = !x_.allFinite() || !(P_.diagonal().minCoeff() > 0.0);
   unsupported_ = 0;
   minor_history_.clear();
+  support_.clear();
   nonpositive_sigma_ = 0;
   stats_ = TrackerStats{};
 }
@@ -77,7 +78,8 @@ void EuclideanUkf::accept(EventSpan packet, TimeUs t_end) {
   stats_.events_used += m.events_used;
   stats_.events_rejected += m.events_rejected;
   bool updated = false;
-  if (ok && m.valid) {
+  const bool weak = m.valid && support_.weak(static_cast<double>(m.events_used), config_.min_support_fraction);
+  if (ok && m.valid && !weak) {
     const double tau = config_.centroid_time_correction ? m.mean_age_s : 0.0;
     const auto h = [tau, &nonpositive](const BlobState& s) -> BlobMeasurementVector {
       if (s(kStateAxis1) <= 0.0 || s(kStateAxis2) <= 0.0) ++nonpositive;
@@ -108,7 +110,7 @@ void EuclideanUkf::accept(EventSpan packet, TimeUs t_end) {
         ++stats_.gated;
       }
     }
-  } else if (!m.valid) {
+  } else if (!m.valid || weak) {
     ++stats_.sparse;
   }
   nonpositive_sigma_ += nonpositive;
@@ -126,6 +128,7 @@ void EuclideanUkf::accept(EventSpan packet, TimeUs t_end) {
     ++stats_.updates;
     unsupported_ = 0;
     minor_history_.updated(std::min(x_(kStateAxis1), x_(kStateAxis2)));
+    support_.updated(static_cast<double>(m.events_used));
   } else {
     ++unsupported_;
     minor_history_.clear();

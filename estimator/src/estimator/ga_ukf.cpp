@@ -111,6 +111,8 @@ void BlobUkfConfig::validate() const {
   require(finite_pos(initial_orientation_std_rad), "initial_orientation_std_rad", "must be finite and > 0 (rad)");
   require(finite_pos(initial_angular_rate_std_rad_per_s), "initial_angular_rate_std_rad_per_s",
           "must be finite and > 0 (rad/s)");
+  require(min_support_fraction >= 0.0 && min_support_fraction < 1.0, "min_support_fraction",
+          "must be in [0, 1) (fraction of the running mean of gated events)");
   require(max_unsupported_packets >= 1, "max_unsupported_packets", "must be >= 1 (packets)");
   require(finite_pos(max_position_std_px), "max_position_std_px", "must be finite and > 0 (px)");
 }
@@ -171,6 +173,7 @@ void GaUkf::reset(const BlobEstimate& initial) {
   failed_ = !x_.allFinite();
   unsupported_ = 0;
   minor_history_.clear();
+  support_.clear();
   last_chi2_ = 0.0;
   last_measurement_ = BlobMeasurement{};
   stats_ = TrackerStats{};
@@ -225,7 +228,8 @@ void GaUkf::accept(EventSpan packet, TimeUs t_end) {
   last_measurement_ = m;
   last_chi2_ = 0.0;
   bool updated = false;
-  if (ok && m.valid) {
+  const bool weak = m.valid && support_.weak(static_cast<double>(m.events_used), config_.min_support_fraction);
+  if (ok && m.valid && !weak) {
     const double tau = config_.centroid_time_correction ? m.mean_age_s : 0.0;
     const auto h = [tau](const BlobState& s) -> BlobMeasurementVector {
       BlobMeasurementVector z;
@@ -270,7 +274,7 @@ void GaUkf::accept(EventSpan packet, TimeUs t_end) {
         ++stats_.gated;
       }
     }
-  } else if (!m.valid) {
+  } else if (!m.valid || weak) {
     ++stats_.sparse;
   }
 
@@ -288,6 +292,7 @@ void GaUkf::accept(EventSpan packet, TimeUs t_end) {
     ++stats_.updates;
     unsupported_ = 0;
     minor_history_.updated(std::min(x_(kStateAxis1), x_(kStateAxis2)));
+    support_.updated(static_cast<double>(m.events_used));
   } else {
     ++unsupported_;
     minor_history_.clear();

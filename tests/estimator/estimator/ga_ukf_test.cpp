@@ -239,6 +239,38 @@ TEST(GaUkfTrackingNrz, RandomBitsWithEmptyPacketsKeepTheTrack) {
   EXPECT_LT(score.rmse_px, 2.0);
 }
 
+TEST(GaUkfSupport, BackgroundInALongDarkRunDoesNotPullTheTrack) {
+  // GIVEN a 1 kbit/s LED at 5000 px/s blinking for 11 ms, then dark for 9 ms (two whole packets), and
+  // in them eight background ON events per packet just behind the LED (what the gate, widened by
+  // coasting, catches on an emulated EVK4: noise and stragglers of the pixels just left)
+  BlobSpec spec = moving_spec(BlobPath::kLine, 5000.0, 29);
+  spec.bit_rate_hz = 1000.0;
+  spec.bits = {1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  spec.noise_rate_hz = 0.0;
+  BlobStream stream = generate_blob_events(spec);
+  add_dark_run_background(spec, stream, 2000.0, 8.0, 2.0, 31);
+  // WHEN the pipeline's GA-UKF (centre on ON events) tracks it, with and without the support test
+  double rmse[2];
+  for (int with_rule = 0; with_rule < 2; ++with_rule) {
+    GaUkf::Config cfg;
+    cfg.measurement.off_event_weight = 0.0;  // as in the pipeline
+    if (with_rule == 0) cfg.min_support_fraction = 0.0;
+    GaUkf ukf(cfg);
+    ukf.reset(initial_from(spec));
+    const TrackScore score = score_track(ukf, spec, stream.events, kPacketUs, 10);
+    EXPECT_FALSE(score.lost);
+    rmse[with_rule] = score.rmse_px;
+    std::printf("[ metric ] gaukf dark runs with background, min_support_fraction %s: rmse %.3f px, max %.3f px, "
+                "sparse %llu/%llu\n",
+                with_rule ? "0.1" : "0  ", score.rmse_px, score.max_error_px,
+                static_cast<unsigned long long>(ukf.stats().sparse), static_cast<unsigned long long>(ukf.stats().packets));
+  }
+  // THEN the track coasts through the dark packets instead of following the background behind it
+  // (measured: 1.4 px with the rule, 4.1 px without, 0.8 px with no background at all)
+  EXPECT_LT(rmse[1], 2.0);
+  EXPECT_GT(rmse[0], 2.0 * rmse[1]);  // the case the test is for: without the rule it is pulled back
+}
+
 // ---------------------------------------------------------------------------------------------
 // Degenerate packets.
 
@@ -504,6 +536,16 @@ TEST(GaUkfErrors, ConfigIsValidated) {
   c = {};
   c.measurement.min_events = 0;
   EXPECT_THROW(GaUkf{c}, ConfigError);
+  for (const double bad : {-0.1, 1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    c = {};
+    c.min_support_fraction = bad;
+    try {
+      const GaUkf u(c);
+      ADD_FAILURE() << "expected ConfigError for min_support_fraction " << bad;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.field(), "min_support_fraction");
+    }
+  }
 }
 
 TEST(GaUkfTrend, MinorAxisTrendIsClampedAndStable) {

@@ -69,6 +69,7 @@ class EuclideanUkf final : public Tracker {
   bool failed_ = false;
   int unsupported_ = 0;
   MinorAxisHistory minor_history_;  // minor axis (px) of the two previous updated posteriors
+  SupportLevel support_;            // gated events of the updated packets
   std::uint64_t nonpositive_sigma_ = 0;
   TrackerStats stats_{};
 };

@@ -60,6 +60,8 @@
 // LED trail it by tens of px and pulled the track 20 px behind at 3000 px/s).
 #pragma once
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdint>
 #include <string_view>
@@ -262,6 +264,12 @@ struct BlobUkfConfig {
   double initial_log_axis_std = 0.5;          ///< at reset (log units; the EuclideanUkf uses it × λ)
   double initial_orientation_std_rad = 1.0;   ///< at reset (rad)
   double initial_angular_rate_std_rad_per_s = 2.0;  ///< at reset (rad/s)
+  /// A packet whose gated events number fewer than this fraction of their running mean over the
+  /// updated packets holds only background: predict, do not update. In a long dark run of the LED
+  /// (a space, 0100000, keeps a 1 kbit/s LED dark for 5 ms) the gate, wide after coasting, still
+  /// catches a dozen noise events, whose centroid pulled the track back (emulated disk at
+  /// 6000 px/s: 8 px, and the next character lost). 0 disables.
+  double min_support_fraction = 0.1;
   int max_unsupported_packets = 50;           ///< lost() after this many packets in a row without update
   double max_position_std_px = 100.0;         ///< lost() when the position std exceeds this (px)
 
@@ -287,6 +295,27 @@ class MinorAxisHistory {
  private:
   double v_[2] = {0.0, 0.0};
   int count_ = 0;
+};
+
+/// Running level of the events the updates were measured on (an EMA over updated packets), for
+/// BlobUkfConfig::min_support_fraction.
+class SupportLevel {
+ public:
+  void clear() noexcept { count_ = 0; level_ = 0.0; }
+  void updated(double events) noexcept {
+    ++count_;
+    level_ += std::max(kBeta, 1.0 / static_cast<double>(count_)) * (events - level_);
+  }
+  /// True when `events` is below `fraction` of the level (never before the first update).
+  [[nodiscard]] bool weak(double events, double fraction) const noexcept {
+    return count_ > 0 && events < fraction * level_;
+  }
+  [[nodiscard]] double level() const noexcept { return level_; }
+
+ private:
+  static constexpr double kBeta = 0.1;
+  double level_ = 0.0;
+  long count_ = 0;
 };
 
 /// The GA-UKF tracker (see the file comment).
@@ -331,6 +360,7 @@ class GaUkf final : public Tracker {
   bool failed_ = false;
   int unsupported_ = 0;
   MinorAxisHistory minor_history_;  // log minor axis of the two previous updated posteriors
+  SupportLevel support_;            // gated events of the updated packets
   double last_chi2_ = 0.0;
   BlobMeasurement last_measurement_{};
   TrackerStats stats_{};
