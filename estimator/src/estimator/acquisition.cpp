@@ -232,11 +232,74 @@ std::optional<Detection> Acquisition::detect() {
   const std::size_t keep = std::min(found_.size(), config_.max_candidates);
   std::partial_sort(found_.begin(), found_.begin() + static_cast<std::ptrdiff_t>(keep), found_.end(), better);
   candidates_.assign(found_.begin(), found_.begin() + static_cast<std::ptrdiff_t>(keep));
+  for (Detection& d : candidates_) locate_now(d);
   if (candidates_.empty() && config_.dense_fallback) {
     if (const std::optional<Detection> d = detect_dense()) candidates_.push_back(*d);
   }
   if (candidates_.empty()) return std::nullopt;
   return candidates_.front();
+}
+
+void Acquisition::locate_now(Detection& d) const noexcept {
+  if (window_.empty()) return;
+  const TimeUs t_from = window_.back().t - config_.dense_window_us;
+  std::size_t first = window_.size();
+  while (first > 0 && window_[first - 1].t > t_from) --first;
+  const double r = std::max(2.0 * d.radius_px, 8.0);
+  // Centroid and mean time of the first and the last quarter (by count) of the recent ON events
+  // within r of (cx, cy); false when a quarter would hold fewer than 8.
+  struct Quarters {
+    double ex = 0, ey = 0, et = 0, lx = 0, ly = 0, lt = 0;
+  };
+  const auto quarters = [&](double cx, double cy, Quarters& out) {
+    const auto near = [&](const WindowEntry& w) {
+      const double dx = static_cast<double>(w.x) - cx;
+      const double dy = static_cast<double>(w.y) - cy;
+      return (w.flags & kOn) != 0 && dx * dx + dy * dy <= r * r;
+    };
+    std::size_t n = 0;
+    for (std::size_t i = first; i < window_.size(); ++i) n += near(window_[i]) ? 1 : 0;
+    const std::size_t quarter = n / 4;
+    if (quarter < 8) return false;
+    out = Quarters{};
+    std::size_t k = 0;
+    for (std::size_t i = first; i < window_.size(); ++i) {
+      const WindowEntry& w = window_[i];
+      if (!near(w)) continue;
+      const double t = static_cast<double>(w.t - t_from);
+      if (k < quarter) {
+        out.ex += w.x;
+        out.ey += w.y;
+        out.et += t;
+      } else if (k >= n - quarter) {
+        out.lx += w.x;
+        out.ly += w.y;
+        out.lt += t;
+      }
+      ++k;
+    }
+    const double q = static_cast<double>(quarter);
+    out.ex /= q, out.ey /= q, out.et /= q, out.lx /= q, out.ly /= q, out.lt /= q;
+    return true;
+  };
+  Quarters start;
+  if (!quarters(d.x, d.y, start)) return;
+  // Mean shift towards the latest events: a disc of radius r moves at most r per step, and the
+  // LED may be further ahead of the path's centroid than that.
+  Quarters now = start;
+  for (int step = 0; step < 6; ++step) {
+    Quarters next;
+    if (!quarters(now.lx, now.ly, next)) break;
+    const double moved = std::hypot(next.lx - now.lx, next.ly - now.ly);
+    now = next;
+    if (moved < 0.5) break;
+  }
+  const double dt_s = (now.lt - start.et) * 1e-6;
+  if (!(dt_s * 1e6 > 0.1 * static_cast<double>(config_.dense_window_us))) return;
+  d.x = now.lx;
+  d.y = now.ly;
+  d.vx = (now.lx - start.ex) / dt_s;
+  d.vy = (now.ly - start.ey) / dt_s;
 }
 
 std::optional<Detection> Acquisition::detect_dense() {

@@ -131,10 +131,9 @@ TEST(Acquisition, FindsBlinkingBlobAmongNoiseAndMovingBarIn200Placements) {
     acq.reset();
     const std::optional<Detection> d = run(acq, s, 0, kDuration);
 
-    // THEN the best candidate is the blob: within 3 px of its position at the window's middle
-    const TimeUs t_mid = kDuration - acq.config().window_us / 2;
-    const double ex = blob.x_at(t_mid, 0);
-    const double ey = blob.y_at(t_mid, 0);
+    // THEN the best candidate is the blob: within 3 px of where it is at the end of the scene
+    const double ex = blob.x_at(kDuration, 0);
+    const double ey = blob.y_at(kDuration, 0);
     if (d && std::hypot(d->x - ex, d->y - ey) <= 3.0) ++found;
     for (const Detection& c : acq.candidates()) {
       if (std::hypot(c.x - ex, c.y - ey) > 3.0 + blob.radius_px) ++false_positives;
@@ -167,9 +166,16 @@ TEST(Acquisition, FindsAFastMovingBlob) {
     s.sort_by_time();
     acq.reset();
     const auto d = run(acq, s, 0, 40'000);
-    // THEN the centroid is that of the trail: the position at the window's middle
-    const TimeUs t_mid = 40'000 - acq.config().window_us / 2;
-    if (d && std::hypot(d->x - blob.x_at(t_mid, 0), d->y - blob.y_at(t_mid, 0)) <= 4.0) ++found;
+    // THEN it is found where the blob is now (not at the middle of its path over the window, 15 px
+    // behind), moving along its heading at about its speed
+    if (!d) continue;
+    const double err = std::hypot(d->x - blob.x_at(40'000, 0), d->y - blob.y_at(40'000, 0));
+    const double along = d->vx * std::cos(heading) + d->vy * std::sin(heading);
+    if (err <= 4.0 && along > 500.0 && along < 1500.0) {
+      ++found;
+    } else {
+      std::printf("  trial %d: error %.1f px, speed along the heading %.0f px/s\n", trial, err, along);
+    }
   }
   std::printf("[ measured ] blob moving at 1000 px/s found in %d/50 scenes\n", found);
   EXPECT_GE(found, 45);

@@ -56,6 +56,15 @@
 // of a bar is long), and the velocity the displacement between the centroids of the first
 // quarter and the last (ON events both).
 //
+// Moving transmitters. The flickering pixels of an LED that moves during the window lie along
+// its path, and their centroid is the middle of that path: at 6000 px/s, 12 px behind the LED
+// after one 4 ms packet, up to 90 px after the 30 ms window. So a flicker detection is then
+// moved to where the LED is now: over the last dense_window_us, the ON events within
+// max(2·radius_px, 4) px of the centroid, split by count into quarters; the position is the
+// centroid of the last quarter and the velocity the displacement from the first quarter over
+// their mean time difference (when it exceeds a tenth of dense_window_us and each quarter holds
+// ≥ 8 events; else the centroid and velocity stay). A static LED keeps its centroid.
+//
 // Use in the pipeline. At start, and whenever the tracker reports its track lost: call reset(), then
 // feed every raw packet (not the ROI-filtered one: there is no ROI yet) to accept() and call detect()
 // after each; once it returns a detection (this needs about window_us of data), initialise the tracker
@@ -78,15 +87,16 @@ namespace evlink::estimator {
 
 /// A blinking transmitter found by Acquisition.
 struct Detection {
-  double x = 0.0;             ///< centroid column of the flickering pixels (px)
-  double y = 0.0;             ///< centroid row (px)
+  double x = 0.0;             ///< column of the transmitter now (px): the flickering pixels'
+                              ///< centroid moved to the latest ON events ("Moving transmitters")
+  double y = 0.0;             ///< row (px)
   double radius_px = 0.0;     ///< spread: √(2·(σx² + σy²)), the radius of a uniform disc with it (px, ≥ 0.5)
   double score = 0.0;         ///< pixels · ON/OFF balance (pixels); compared with Config::min_score
   double on_off_ratio = 0.0;  ///< ON / OFF events of those pixels in the window (+inf without OFF)
   double fill = 0.0;          ///< pixels / (π·radius_px²): ≈ 1 for a disc, lower for a smeared trail
   std::uint32_t pixels = 0;   ///< supported flickering pixels (dense detections: 0)
   std::uint32_t events = 0;   ///< their events in the window
-  double vx = 0.0;            ///< velocity estimate (px/s; dense detections only, else 0)
+  double vx = 0.0;            ///< velocity estimate (px/s; 0 when it could not be measured)
   double vy = 0.0;
   bool dense = false;         ///< found by the dense-burst fallback, not by per-pixel flicker
 };
@@ -198,6 +208,9 @@ class Acquisition {
   [[nodiscard]] bool flickers(int x, int y) const noexcept;
   [[nodiscard]] std::optional<Detection> evaluate(std::span<const std::uint32_t> cells);
   [[nodiscard]] std::optional<Detection> detect_dense();
+  /// Moves a flicker detection to where the transmitter is now and measures its velocity (see
+  /// the file comment, "Moving transmitters").
+  void locate_now(Detection& d) const noexcept;
 
   Config config_;
   CellGrid grid_;

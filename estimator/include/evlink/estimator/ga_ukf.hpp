@@ -306,14 +306,17 @@ class SupportLevel {
     ++count_;
     level_ += std::max(kBeta, 1.0 / static_cast<double>(count_)) * (events - level_);
   }
-  /// True when `events` is below `fraction` of the level (never before the first update).
+  /// True when `events` is below `fraction` of the level; never before kWarmup updates, so that
+  /// the burst of a transmitter appearing (or of the first packet of a stream) cannot set a level
+  /// that freezes the track.
   [[nodiscard]] bool weak(double events, double fraction) const noexcept {
-    return count_ > 0 && events < fraction * level_;
+    return count_ >= kWarmup && events < fraction * level_;
   }
   [[nodiscard]] double level() const noexcept { return level_; }
 
  private:
   static constexpr double kBeta = 0.1;
+  static constexpr long kWarmup = 4;
   double level_ = 0.0;
   long count_ = 0;
 };
