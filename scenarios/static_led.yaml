@@ -1,9 +1,8 @@
 # A static bright LED in the middle of the image, 5 m away outdoors, sending a short greeting at
-# 5 kHz. Outdoors on purpose: with the evk4 preset a pixel relaxes at the bandwidth of its own
-# light (f_c ∝ photocurrent), so after an OFF edge a pixel on a dim indoor background (≈ 2 lux at
-# the sensor: f_c ≈ 10 Hz) stays high for milliseconds and a static LED blinking at kHz rates
-# gives almost no events after its first edge (measured: 0 % characters with the normal LED at
-# 300 lux). docs/results.md ("A static LED indoors") has the numbers and the open calibration.
+# 5 kHz. Indoors works too since the evk4 preset has a low-light bandwidth floor (300 Hz): with
+# `--set led=normal --set background.daylight_lux=0` the normal LED at 300 lux decodes 98.7 % of
+# the characters, and 0 % without the floor (`--set emulator.pixel.cutoff_min_hz=1`: a pixel on a
+# dim background then relaxes at ~10 Hz after an OFF edge). docs/results.md, "A static LED indoors".
 schema: 1
 name: static_led
 description: Static bright LED at the image centre, 5 m, daylight, UART 7E2 at 5 kbit/s.

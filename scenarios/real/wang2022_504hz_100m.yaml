@@ -39,11 +39,13 @@ background:
 # Calibrated against both recordings with one parameter set (docs/sim-to-real.md): the camera of
 # the recordings responds far more slowly than the evk4 preset's photoreceptor; clamping its
 # cutoff at 200 Hz (evk4: 12 kHz) reproduces the event counts, their spread over the bit and the
-# decoder's signal levels at both ranges and bit rates. Everything else is the evk4 preset.
+# decoder's signal levels at both ranges and bit rates (the evk4 low-light floor of 300 Hz is then
+# lowered to the linear law's, 1 Hz: it lies above that clamp). Everything else is the evk4 preset.
 emulator:
   preset: evk4
   pixel:
     cutoff_max_hz: 200
+    cutoff_min_hz: 1
 # The pooled streams carry ON and OFF events alike: the decoder uses the paper's thresholds
 # (the tracked pipeline's default centres them for mostly-ON region events).
 estimator:

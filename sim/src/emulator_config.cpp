@@ -19,7 +19,13 @@ EmulatorConfig EmulatorConfig::evk4() {
   p.lowpass = true;
   p.cutoff_ref_hz = 4000.0;
   p.cutoff_ref_lux = 1000.0;
-  p.cutoff_min_hz = 1.0;        // placeholder: keeps τ finite in the dark (f_c(0) = 4 Hz anyway)
+  // Low-light floor: v2e's photoreceptor law f_3dB·(I + 20)/275 (v2ecore/emulator_utils.py) keeps
+  // 20/275 = 7.3 % of the bright-end cutoff at zero light; 7.3 % of 4 kHz is 290 Hz. The linear
+  // law alone gives ~10 Hz on an indoor background (2 lux), a 16 ms OFF relaxation: a static or
+  // slow LED blinking at kHz rates then fires almost nothing after its first edge, whereas Wang
+  // et al. decoded static LEDs indoors up to 4 kbit/s, and the IMX636's quoted low-light latency
+  // is < 1 ms at 5 lux (research/simulators.md §c). docs/emulator.md, "Low-light bandwidth".
+  p.cutoff_min_hz = 300.0;
   // placeholder: lets a bright 10 kHz OOK through (">10 000 fps" spec). The Wang et al. 2022
   // beacon recordings need 200 Hz (docs/sim-to-real.md); that camera and its biases are unknown,
   // so their twins set it in their emulator section and this default stays.
