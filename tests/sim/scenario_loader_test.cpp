@@ -147,6 +147,23 @@ TEST(ScenarioLoader, MissingSchemaAndSyntaxErrors) {
   }
 }
 
+TEST(ScenarioLoader, ACopiedDocumentIsIndependent) {
+  // GIVEN a document and a copy of it (copy-constructed and assigned)
+  const ScenarioDocument original = ScenarioDocument::from_string(kBase, "t.yaml");
+  const double rate = original.load().transmitters.at(0).bit_rate_hz;
+  ScenarioDocument copy = original;
+  ScenarioDocument assigned = ScenarioDocument::from_string(kBase, "u.yaml");
+  assigned = original;
+  // WHEN the copies are overridden
+  copy.apply_override("bit_rate_hz", std::to_string(rate * 2.0));
+  assigned.apply_override("bit_rate_hz", std::to_string(rate * 3.0));
+  // THEN the original keeps its value (a YAML::Node copy alone would share the tree)
+  EXPECT_DOUBLE_EQ(original.load().transmitters.at(0).bit_rate_hz, rate);
+  EXPECT_DOUBLE_EQ(copy.load().transmitters.at(0).bit_rate_hz, rate * 2.0);
+  EXPECT_DOUBLE_EQ(assigned.load().transmitters.at(0).bit_rate_hz, rate * 3.0);
+  EXPECT_TRUE(original.overrides().empty());
+}
+
 TEST(ScenarioLoader, OverridesUseAliasesAndTheSameValidation) {
   const std::string two = std::string(kBase) + R"(  - message: "second"
     motion: {type: circular, speed_px_s: 1000}

@@ -143,6 +143,28 @@ TEST(Run, APanningCameraMovesTheWallAndTheLedAndTheOracleStillReadsIt) {
   EXPECT_GE(pan.receivers[0].text.character_accuracy, 0.4) << pan.receivers[0].decoded << " / " << pan.sent;
 }
 
+TEST(Run, AStaticLedIndoorsIsReadThanksToTheLowLightBandwidthFloor) {
+  // GIVEN the tiny scene's LED held still indoors (no daylight): its pixels' background is dim
+  RunConfig c;
+  c.receivers = {Receiver::kOracle};
+  const auto indoors = {"motion={type: static, position_px: [48, 32], range_m: 2}", "background.daylight_lux=0",
+                        "background.illuminance_lux=300"};
+  const auto scene = [&](const char* extra) {
+    sim::ScenarioDocument doc = sim::ScenarioDocument::from_string(kTiny, "tiny.yaml");
+    for (const char* o : indoors) doc.apply_override(o);
+    if (extra != nullptr) doc.apply_override(extra);
+    return doc.load();
+  };
+  // WHEN it is emulated with the evk4 preset (300 Hz floor) and with the linear law alone (1 Hz)
+  const RunResult floor = run_scenario(scene(nullptr), c);
+  const RunResult no_floor = run_scenario(scene("emulator.pixel.cutoff_min_hz=1"), c);
+  // THEN only the floor lets the pixels relax between the bits: with the linear law (~10 Hz on
+  // this background) they stay high after the first OFF edge and the LED is all but invisible
+  EXPECT_GE(floor.receivers[0].text.character_accuracy, 0.9) << floor.receivers[0].decoded << " / " << floor.sent;
+  EXPECT_LT(no_floor.receivers[0].text.character_accuracy, 0.5) << no_floor.receivers[0].decoded;
+  EXPECT_GT(floor.events, 2 * no_floor.events) << floor.events << " vs " << no_floor.events;
+}
+
 TEST(Run, SameSeedSameOutcomeAndADifferentSeedDiffers) {
   RunConfig c;
   c.receivers = {Receiver::kGaUkf};

@@ -57,9 +57,20 @@ class ScenarioError : public Error {
 /// Returns the concrete paths set (dotted, list indices as [i]).
 std::vector<std::string> apply_override(YAML::Node& root, std::string_view key, std::string_view value);
 
-/// A parsed, not yet validated scenario file plus overrides.
+/// A parsed, not yet validated scenario file plus overrides. Copies are deep (YAML::Node alone
+/// would share the tree, and an override on a copy would change the original).
 class ScenarioDocument {
  public:
+  ScenarioDocument(const ScenarioDocument& other)
+      : root_(YAML::Clone(other.root_)), file_(other.file_), base_dir_(other.base_dir_), overrides_(other.overrides_) {}
+  ScenarioDocument& operator=(const ScenarioDocument& other) {
+    if (this != &other) *this = ScenarioDocument(other);
+    return *this;
+  }
+  ScenarioDocument(ScenarioDocument&&) noexcept = default;
+  ScenarioDocument& operator=(ScenarioDocument&&) noexcept = default;
+  ~ScenarioDocument() = default;
+
   /// Parses a file. Throws ScenarioError (file missing, YAML syntax).
   [[nodiscard]] static ScenarioDocument from_file(const std::filesystem::path& path);
   /// Parses text; relative file references resolve against base_dir.
@@ -85,6 +96,7 @@ class ScenarioDocument {
   [[nodiscard]] const std::vector<Override>& overrides() const noexcept { return overrides_; }
 
  private:
+  ScenarioDocument() = default;
   YAML::Node root_;
   std::string file_;
   std::filesystem::path base_dir_;
