@@ -16,6 +16,7 @@ transmitters:
     bit_rate_hz: 1000
     message_file: ../messages/earendel.txt
     repeats: 0
+    lead_in_us: 0             # blinking from t = 0, as on the disk (disk.yaml says why)
     motion:
       type: handheld
       centre_px: [640, 360]

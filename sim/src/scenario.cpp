@@ -18,14 +18,16 @@ LedConfig led_preset(LedType type) {
   LedConfig led;
   led.type = type;
   if (type == LedType::kBright) {
-    // High-power LED behind a small lens: 2 cd, 8 mm aperture, brighter core (inner 40 % of the
-    // radius at 4× the radiance of the rim).
-    led.intensity_cd = 2.0;
+    // High-power LED behind a small lens: 20 cd, 8 mm aperture, brighter core (inner 40 % of the
+    // radius at 4× the radiance of the rim). Calibrated on the emulated range sweep: still read
+    // at 60 m, as in the paper (docs/scenarios.md, "LED presets").
+    led.intensity_cd = 20.0;
     led.emitter_diameter_mm = 8.0;
     led.profile = {render::RadialRing{0.4, 4.0}, render::RadialRing{1.0, 1.0}};
   } else {
-    // Standard 5 mm diffused indicator LED: 80 mcd, uniform dome.
-    led.intensity_cd = 0.08;
+    // Standard 5 mm LED: 300 mcd, uniform dome. Calibrated on the emulated range sweep: at
+    // 1 kbit/s it fades between 12 and 18 m, as the paper's normal LED past ~15 m.
+    led.intensity_cd = 0.3;
     led.emitter_diameter_mm = 5.0;
     led.profile = {render::RadialRing{1.0, 1.0}};
   }

@@ -136,8 +136,9 @@ TEST(Run, APanningCameraMovesTheWallAndTheLedAndTheOracleStillReadsIt) {
   // f·ω = (8 mm / 4.86 µm)·20°/s ≈ 575 px/s of image motion of the LED.
   EXPECT_LT(still.speed_px_s, 1.0);
   EXPECT_NEAR(pan.speed_px_s, 575.0, 30.0);
-  // The moving wall's texture fires everywhere; a still camera sees the LED and noise only.
-  EXPECT_GT(pan.events, 3 * still.events) << pan.events << " vs " << still.events;
+  // The moving wall's texture fires everywhere (≥ 3 more events per pixel over the run); a still
+  // camera sees the LED and noise only.
+  EXPECT_GT(pan.events, still.events + 3U * 96U * 64U) << pan.events << " vs " << still.events;
   EXPECT_GT(pan.emulator.steps, 100U * 96U * 64U);  // every pixel, every key interval
   EXPECT_GE(still.receivers[0].text.character_accuracy, 0.9) << still.receivers[0].decoded << " / " << still.sent;
   EXPECT_GE(pan.receivers[0].text.character_accuracy, 0.4) << pan.receivers[0].decoded << " / " << pan.sent;
@@ -163,6 +164,23 @@ TEST(Run, AStaticLedIndoorsIsReadThanksToTheLowLightBandwidthFloor) {
   EXPECT_GE(floor.receivers[0].text.character_accuracy, 0.9) << floor.receivers[0].decoded << " / " << floor.sent;
   EXPECT_LT(no_floor.receivers[0].text.character_accuracy, 0.5) << no_floor.receivers[0].decoded;
   EXPECT_GT(floor.events, 2 * no_floor.events) << floor.events << " vs " << no_floor.events;
+}
+
+TEST(Run, LedPresetsReproduceThePapersRangeFindings) {
+  // GIVEN the paper's range set-up (scenarios/paper/range.yaml: outdoors, f/2.8, a hand-held LED
+  // at 1 kbit/s), emulated end to end and read by the oracle (200 ms runs)
+  RunConfig c;
+  c.receivers = {Receiver::kOracle};
+  const auto chars_read = [&](const char* led, const char* range) {
+    const std::string overrides[] = {std::string("led=") + led, std::string("range_m=") + range, "duration_us=200000"};
+    const RunResult r = run_scenario(sim::load_scenario(fs::path(EVLINK_SOURCE_DIR) / "scenarios/paper/range.yaml", overrides), c);
+    return r.receivers[0].text.character_accuracy;
+  };
+  // THEN the normal LED still decodes at 12 m and fails past ~15 m, and the bright one reaches
+  // 60 m (the paper: normal LEDs degrade past ~15 m, bright ones still decode at 60 m)
+  EXPECT_GE(chars_read("normal", "12"), 0.9);
+  EXPECT_LT(chars_read("normal", "25"), 0.2);
+  EXPECT_GE(chars_read("bright", "60"), 0.9);
 }
 
 TEST(Run, SameSeedSameOutcomeAndADifferentSeedDiffers) {
