@@ -91,9 +91,12 @@ struct PipelineConfig {
   double roi_std = 3.0;
   /// Events go to the decoder when their Mahalanobis distance from the tracked blob (de-skewed
   /// with the estimated velocity to the event's time) is below region_sigma (blob std units),
-  /// with the blob's axes floored at region_floor_px.
+  /// with the blob's axes floored at region_floor_px. The floor keeps a distant LED's tiny blob
+  /// (σ < 1 px, ~10 events per bit) inside the region when a packet after a dark run moves the
+  /// track by 2–3 px: range sweep, normal LED at 1 kbit/s, 8–15 m: 78 / 67 / 17 % words with
+  /// 1 px, 89 / 83 / 39 % with 2 px (the oracle 94 / 94 / 61 %); no other paper scenario moves.
   double region_sigma = 2.5;
-  double region_floor_px = 1.0;
+  double region_floor_px = 2.0;
   bool threaded = false;                   ///< decode in a second thread
   std::size_t shared_buffer_items = 1 << 18;  ///< SPSC capacity (items of 16 B)
   bool drop_when_full = false;             ///< threaded: drop (and count) instead of waiting
