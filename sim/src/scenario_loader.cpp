@@ -565,6 +565,7 @@ void read_blob_ukf(Section& est, const std::string& key, estimator::BlobUkfConfi
   c.min_support_fraction = s.number("min_support_fraction", "fraction of the mean gated events", c.min_support_fraction);
   c.max_unsupported_packets = s.count<int>("max_unsupported_packets", "packets").value_or(c.max_unsupported_packets);
   c.max_position_std_px = s.number("max_position_std_px", "px", c.max_position_std_px);
+  c.max_semi_axis_px = s.number("max_semi_axis_px", "px", c.max_semi_axis_px);
   s.checked([&] { const Tracker probe(c); });
   s.finish();
 }

@@ -9,8 +9,8 @@
 //           Euclidean filter's linearisation of the same relative noise);
 //   gate    G = (R(θ) diag(l1, l2) R(θ)ᵀ + P_xy + floor²·I)⁻¹ around the predicted centre, which the
 //           moment estimator moves back to each event's time with the predicted velocity;
-//   lost    no update for max_unsupported_packets packets, or the largest position std above
-//           max_position_std_px.
+//   lost    no update for max_unsupported_packets packets, the largest position std above
+//           max_position_std_px, or the blob's semi-major axis above max_semi_axis_px.
 #pragma once
 
 #include "evlink/core/event.hpp"
@@ -41,6 +41,6 @@ void check_packet_end(const char* tracker, TimeUs t_end, TimeUs track_t);
 
 /// lost() of both filters.
 [[nodiscard]] bool blob_track_lost(const BlobUkfConfig& c, bool usable, int unsupported_packets,
-                                   const BlobCovariance& P) noexcept;
+                                   const BlobCovariance& P, double semi_major_px) noexcept;
 
 }  // namespace evlink::estimator::detail

@@ -151,7 +151,8 @@ BlobEstimate EuclideanUkf::predict(TimeUs t) const noexcept {
 }
 
 bool EuclideanUkf::lost() const noexcept {
-  return detail::blob_track_lost(config_, initialised_ && !failed_, unsupported_, P_);
+  return detail::blob_track_lost(config_, initialised_ && !failed_, unsupported_, P_,
+                                 std::max(x_(kStateAxis1), x_(kStateAxis2)));
 }
 
 }  // namespace evlink::estimator

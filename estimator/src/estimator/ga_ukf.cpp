@@ -83,9 +83,11 @@ void check_packet_end(const char* tracker, TimeUs t_end, TimeUs track_t) {
   }
 }
 
-bool blob_track_lost(const BlobUkfConfig& c, bool usable, int unsupported_packets, const BlobCovariance& P) noexcept {
+bool blob_track_lost(const BlobUkfConfig& c, bool usable, int unsupported_packets, const BlobCovariance& P,
+                     double semi_major_px) noexcept {
   if (!usable) return true;
   if (unsupported_packets >= c.max_unsupported_packets) return true;
+  if (!(semi_major_px <= c.max_semi_axis_px)) return true;
   const double var = max_eigenvalue_2x2(P(kStateX, kStateX), P(kStateX, kStateY), P(kStateY, kStateY));
   return var > c.max_position_std_px * c.max_position_std_px;
 }
@@ -115,6 +117,7 @@ void BlobUkfConfig::validate() const {
           "must be in [0, 1) (fraction of the running mean of gated events)");
   require(max_unsupported_packets >= 1, "max_unsupported_packets", "must be >= 1 (packets)");
   require(finite_pos(max_position_std_px), "max_position_std_px", "must be finite and > 0 (px)");
+  require(finite_pos(max_semi_axis_px), "max_semi_axis_px", "must be finite and > 0 (px)");
 }
 
 BlobEstimate blob_estimate_from(const BlobState& x, const BlobCovariance& P, TimeUs t,
@@ -317,7 +320,8 @@ BlobEstimate GaUkf::predict(TimeUs t) const noexcept {
 }
 
 bool GaUkf::lost() const noexcept {
-  return detail::blob_track_lost(config_, initialised_ && !failed_, unsupported_, P_);
+  return detail::blob_track_lost(config_, initialised_ && !failed_, unsupported_, P_,
+                                 std::exp(std::max(x_(kStateAxis1), x_(kStateAxis2))));
 }
 
 }  // namespace evlink::estimator

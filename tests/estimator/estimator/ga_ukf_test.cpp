@@ -471,6 +471,53 @@ TEST(GaUkfLoss, LostWhenPositionUncertaintyGrows) {
   EXPECT_GT(ukf.estimate().position_std, 10.0);
 }
 
+TEST(GaUkfLoss, LostWhenTheBlobGrowsOntoTheBackground) {
+  // GIVEN a track on a 2 px blob that is then fed only a wide cloud of background events (σ 40 px
+  // around it, 400 per packet): the moments grow the blob packet after packet
+  std::mt19937_64 rng(41);
+  std::normal_distribution<double> spread(0.0, 40.0);
+  std::vector<std::vector<Event>> packets;
+  for (int k = 1; k <= 40; ++k) {
+    std::vector<Event> p;
+    for (int i = 0; i < 400; ++i) {
+      const auto t = static_cast<TimeUs>((k - 1) * kPacketUs + (i * kPacketUs) / 400);
+      p.push_back(Event{static_cast<std::uint16_t>(std::clamp(400.0 + spread(rng), 0.0, 1279.0)),
+                        static_cast<std::uint16_t>(std::clamp(300.0 + spread(rng), 0.0, 719.0)), 1, 0, t});
+    }
+    packets.push_back(std::move(p));
+  }
+  const auto run = [&](double max_semi_axis_px, double& largest) {
+    GaUkf::Config cfg;
+    cfg.max_semi_axis_px = max_semi_axis_px;
+    GaUkf ukf(cfg);
+    BlobEstimate init;
+    init.x = 400;
+    init.y = 300;
+    init.semi_major = init.semi_minor = 2.0;
+    init.valid = true;
+    ukf.reset(init);
+    largest = 0.0;
+    int k = 1;
+    for (const std::vector<Event>& p : packets) {
+      ukf.accept(p, static_cast<TimeUs>(k++) * kPacketUs);
+      largest = std::max(largest, ukf.estimate().semi_major);
+      if (ukf.lost()) return k - 1;
+    }
+    return 0;
+  };
+  // WHEN it is tracked with the default size limit and without one
+  double largest_default = 0.0;
+  double largest_unlimited = 0.0;
+  const int lost_at = run(GaUkf::Config{}.max_semi_axis_px, largest_default);
+  const int lost_unlimited = run(1e9, largest_unlimited);
+  // THEN the default declares the track lost once it passes 30 px (so acquisition runs again),
+  // which without the limit it never does in these 40 packets
+  EXPECT_GT(lost_at, 0);
+  EXPECT_GT(largest_default, 30.0);
+  EXPECT_EQ(lost_unlimited, 0) << "largest " << largest_unlimited;
+  EXPECT_GT(largest_unlimited, 30.0);
+}
+
 TEST(GaUkfPredict, ExtrapolatesWithConstantVelocityAndGrowsUncertainty) {
   const BlobSpec spec = moving_spec(BlobPath::kLine, 4000.0, 31);
   const BlobStream stream = generate_blob_events(spec);
@@ -535,6 +582,9 @@ TEST(GaUkfErrors, ConfigIsValidated) {
   EXPECT_THROW(GaUkf{c}, ConfigError);
   c = {};
   c.measurement.min_events = 0;
+  EXPECT_THROW(GaUkf{c}, ConfigError);
+  c = {};
+  c.max_semi_axis_px = 0.0;
   EXPECT_THROW(GaUkf{c}, ConfigError);
   for (const double bad : {-0.1, 1.0, std::numeric_limits<double>::quiet_NaN()}) {
     c = {};

@@ -272,6 +272,11 @@ struct BlobUkfConfig {
   double min_support_fraction = 0.1;
   int max_unsupported_packets = 50;           ///< lost() after this many packets in a row without update
   double max_position_std_px = 100.0;         ///< lost() when the position std exceeds this (px)
+  /// lost() when the blob's semi-major axis (1σ) exceeds this (px). An LED image is a few px; a
+  /// track that left its LED and grew onto the background (a gate widened by coasting, then a
+  /// packet of trail and noise: seen at 80 px on the emulated disk) would otherwise never end,
+  /// and acquisition never run again.
+  double max_semi_axis_px = 30.0;
 
   /// Throws ConfigError naming the first invalid field.
   void validate() const;
