@@ -9,7 +9,8 @@
 //                         wave, evk4 preset with background noise over the whole array.
 //  bm_paper_disk_10k/0    the same through the scenario layer: scenarios/paper/disk.yaml at
 //                         10,000 px/s and 10 kbit/s (rendered footprint stencils, 2 µs ramps),
-//                         via sim::SceneSource; /1 with the speed option max_ramp_relaxation = 0.2.
+//                         via sim::SceneSource; /1 with the speed option max_ramp_relaxation = 0.2;
+//                         /2 without the array's background noise (the signal's share of the cost).
 //  bm_ego_motion_keyframe scenarios/paper/ego_motion.yaml (camera panning before a textured wall)
 //                         through the KeyframeEmulator: the real-time factor of a moving background.
 // Counters: rtf = real-time factor per CPU second (simulated s per CPU s), sim_us the same in µs.

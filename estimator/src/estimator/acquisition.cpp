@@ -279,7 +279,7 @@ void Acquisition::locate_now(Detection& d) const noexcept {
       ++k;
     }
     const double q = static_cast<double>(quarter);
-    out.ex /= q, out.ey /= q, out.et /= q, out.lx /= q, out.ly /= q, out.lt /= q;
+    for (double* v : {&out.ex, &out.ey, &out.et, &out.lx, &out.ly, &out.lt}) *v /= q;
     return true;
   };
   Quarters start;

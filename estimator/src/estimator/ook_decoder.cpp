@@ -283,6 +283,10 @@ void OokDecoder::process_event(TimeUs t, int sigma) {
   }
 }
 
+double OokDecoder::half_band(double level_on, double level_off) const noexcept {
+  return std::max(0.5 * (level_on - level_off) * config_.kappa, config_.min_threshold);
+}
+
 void OokDecoder::provisional_off_threshold() noexcept {
   if (!config_.centred_thresholds || !config_.adaptive_thresholds || state_ == 0) return;
   // The run in progress swings further than the learnt mean extremum (or no extremum is known
@@ -294,7 +298,7 @@ void OokDecoder::provisional_off_threshold() noexcept {
   const double a_off = n_peak_off_ > 0 ? peak_off_ : 0.0;
   if (state_ > 0 && (n_peak_on_ == 0 || run_extreme_ > a_on)) {
     const double mid = 0.5 * (run_extreme_ + a_off);
-    double raised = mid - std::max(0.5 * (run_extreme_ - a_off) * config_.kappa, config_.min_threshold);
+    double raised = mid - half_band(run_extreme_, a_off);
     if (n_hold_on_ > 0) {
       // ... but not above the level long on runs hold (learn_hold) less the hysteresis
       // half-width. This run's extremum may be a transient, not a grown swing: after a long dark
@@ -302,13 +306,13 @@ void OokDecoder::provisional_off_threshold() noexcept {
       // above the level the lit LED then holds (emulated EVK4, 1 kHz: L peaks at 16-28 and
       // settles at ~7.5). A threshold centred on the burst lies just below or above that level,
       // and L settling from the burst, or a dip of the level, read as the LED switching off.
-      const double half = std::max(0.5 * (a_on - a_off) * config_.kappa, config_.min_threshold);
+      const double half = half_band(a_on, a_off);
       raised = std::min(raised, std::max(theta_off_, hold_on_ - half));
     }
     theta_off_ = raised;
   } else if (state_ < 0 && n_peak_off_ > 0 && run_extreme_ < a_off) {
     const double mid = 0.5 * (a_on + run_extreme_);
-    theta_on_ = mid + std::max(0.5 * (a_on - run_extreme_) * config_.kappa, config_.min_threshold);
+    theta_on_ = mid + half_band(a_on, run_extreme_);
   }
 }
 
@@ -392,7 +396,7 @@ void OokDecoder::schmitt_flip(TimeUs t, int flip) {
       // with ON events (emulated EVK4 at 5–10 kHz: OFF bursts are rare) swings L between ≈ 0 and
       // A+, where thresholds symmetric about 0 never see the falling edge.
       const double mid = 0.5 * (peak_on_ + peak_off_);
-      const double half = std::max(0.5 * (peak_on_ - peak_off_) * config_.kappa, config_.min_threshold);
+      const double half = half_band(peak_on_, peak_off_);
       theta_on_ = mid + half;
       theta_off_ = mid - half;
     } else if (state_ > 0) {
@@ -412,7 +416,7 @@ void OokDecoder::schmitt_flip(TimeUs t, int flip) {
     // the band on the run just ended and an off level of 0, as provisional_off_threshold() does
     // for θ_off, so that only the next real rise ends the off run.
     const double a_on = std::max(run_extreme_, n_peak_on_ > 0 ? peak_on_ : 0.0);
-    const double half = std::max(0.5 * a_on * config_.kappa, config_.min_threshold);
+    const double half = half_band(a_on, 0.0);
     theta_on_ = std::max(theta_on_, 0.5 * a_on + half);
   }
   const int before = state_;

@@ -245,6 +245,9 @@ class OokDecoder {
   [[nodiscard]] bool rise_backed(double level_on) const noexcept;
   void learn_hold(TimeUs t_rise, TimeUs t_fall) noexcept;
   void schmitt_flip(TimeUs t, int flip);
+  /// Half-width of the centred hysteresis band between an on level and an off level of L:
+  /// kappa of half their distance, floored at min_threshold.
+  [[nodiscard]] double half_band(double level_on, double level_off) const noexcept;
   void provisional_off_threshold() noexcept;
   void start_rate(double period_us, TimeUs t0);
   void estimator_event(TimeUs t, int sigma);
