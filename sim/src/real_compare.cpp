@@ -100,6 +100,109 @@ PooledStreamStats measure_pooled(std::span<const estimator::PolarityEvent> event
   return s;
 }
 
+PooledProfiles pooled_profiles(std::span<const estimator::PolarityEvent> events, TimeUs t0_us, double bit_rate_hz,
+                               std::size_t bits, std::span<const std::uint8_t> line) {
+  require(std::isfinite(bit_rate_hz) && bit_rate_hz > 0.0, "bit_rate_hz", "must be > 0 (bit/s)");
+  require(bits >= 1, "bits", "must be ≥ 1 (bits)");
+  const double period_us = 1e6 / bit_rate_hz;
+  const double t0 = static_cast<double>(t0_us);
+  PooledProfiles p;
+
+  // Quarter-bit counts on the bit grid of the span, then as rates and as a histogram.
+  const double quarter_us = period_us / 4.0;
+  std::vector<std::uint32_t> counts(4 * bits, 0);
+  const auto first = std::lower_bound(events.begin(), events.end(), t0_us,
+                                      [](const estimator::PolarityEvent& e, TimeUs t) { return e.t < t; });
+  for (auto it = first; it != events.end(); ++it) {
+    const auto k = static_cast<std::size_t>((static_cast<double>(it->t) - t0) / quarter_us);
+    if (k >= counts.size()) break;
+    ++counts[k];
+  }
+  p.rate_eps.resize(counts.size());
+  std::uint32_t most = 0;
+  for (std::size_t k = 0; k < counts.size(); ++k) {
+    p.rate_eps[k] = static_cast<double>(counts[k]) / (quarter_us * 1e-6);
+    most = std::max(most, counts[k]);
+  }
+  p.bin_histogram.assign(static_cast<std::size_t>(most) + 1, 0.0);
+  for (const std::uint32_t c : counts) p.bin_histogram[c] += 1.0 / static_cast<double>(counts.size());
+  std::vector<std::uint32_t> per_bit(bits, 0);
+  std::uint32_t most_per_bit = 0;
+  for (std::size_t b = 0; b < bits; ++b) {
+    per_bit[b] = counts[4 * b] + counts[4 * b + 1] + counts[4 * b + 2] + counts[4 * b + 3];
+    most_per_bit = std::max(most_per_bit, per_bit[b]);
+  }
+  p.bit_histogram_width = std::max(1, static_cast<int>((most_per_bit + 49) / 50));
+  p.bit_histogram.assign(most_per_bit / static_cast<std::uint32_t>(p.bit_histogram_width) + 1, 0.0);
+  for (const std::uint32_t c : per_bit) {
+    p.bit_histogram[c / static_cast<std::uint32_t>(p.bit_histogram_width)] += 1.0 / static_cast<double>(bits);
+  }
+
+  // Isolated edges: the two bits before equal, the four from the edge on equal to each other.
+  const double eighth_us = period_us / PooledProfiles::kEdgeBinsPerBit;
+  for (auto& v : p.edge_profile) v.assign(PooledProfiles::kEdgeBins, 0.0);
+  const std::size_t n = std::min(line.size(), bits);
+  for (std::size_t i = 2; i + 4 <= n; ++i) {
+    const std::uint8_t b = line[i];
+    if (b == line[i - 1] || line[i - 1] != line[i - 2] || line[i + 1] != b || line[i + 2] != b || line[i + 3] != b) continue;
+    const int kind = b != 0 ? 0 : 1;  // 0: rise (ON events), 1: fall (OFF events)
+    const double from = t0 + (static_cast<double>(i) - 1.0) * period_us;
+    const auto lo = std::lower_bound(events.begin(), events.end(), static_cast<TimeUs>(std::ceil(from)),
+                                     [](const estimator::PolarityEvent& e, TimeUs t) { return e.t < t; });
+    for (auto it = lo; it != events.end(); ++it) {
+      const double x = (static_cast<double>(it->t) - from) / eighth_us;
+      if (x >= PooledProfiles::kEdgeBins) break;
+      if ((it->polarity > 0) == (kind == 0)) p.edge_profile[kind][static_cast<std::size_t>(x)] += 1.0;
+    }
+    ++p.edge_count[kind];
+  }
+  for (int kind = 0; kind < 2; ++kind) {
+    if (p.edge_count[kind] == 0) continue;
+    for (double& v : p.edge_profile[kind]) v /= static_cast<double>(p.edge_count[kind]);
+  }
+  return p;
+}
+
+double estimate_bit_rate(std::span<const estimator::PolarityEvent> events, TimeUs t0_us, double nominal_hz,
+                         std::span<const std::uint8_t> line, double max_ppm) {
+  require(std::isfinite(nominal_hz) && nominal_hz > 0.0, "bit_rate_hz", "must be > 0 (bit/s)");
+  require(std::isfinite(max_ppm) && max_ppm >= 0.0 && max_ppm <= 1e5, "max_ppm", "must be in [0, 1e5] (ppm)");
+  const double nominal_us = 1e6 / nominal_hz;
+  const double t0 = static_cast<double>(t0_us);
+  const auto score = [&](double ppm) {
+    const double period = nominal_us * (1.0 + ppm * 1e-6);
+    std::uint64_t hits = 0;
+    for (std::size_t i = 1; i < line.size(); ++i) {
+      if (line[i] == line[i - 1]) continue;
+      const double edge = t0 + static_cast<double>(i) * period;
+      const auto from = static_cast<TimeUs>(std::ceil(edge));
+      const auto to = static_cast<TimeUs>(std::ceil(edge + 0.5 * period));
+      auto it = std::lower_bound(events.begin(), events.end(), from,
+                                 [](const estimator::PolarityEvent& e, TimeUs t) { return e.t < t; });
+      if (it == events.end()) break;
+      const bool rise = line[i] != 0;
+      for (; it != events.end() && it->t < to; ++it) hits += ((it->polarity > 0) == rise) ? 1U : 0U;
+    }
+    return hits;
+  };
+  // Coarse grid, then a fine one around its best point (the score peaks over a width of about
+  // 1/(4·bits) of the period, a few tens of ppm for a whole message).
+  double best = 0.0;
+  std::uint64_t best_hits = score(0.0);
+  const auto scan = [&](double lo, double hi, double step) {
+    for (double ppm = lo; ppm <= hi + 1e-9; ppm += step) {
+      const std::uint64_t h = score(ppm);
+      if (h > best_hits) {
+        best_hits = h;
+        best = ppm;
+      }
+    }
+  };
+  scan(-max_ppm, max_ppm, 25.0);
+  scan(best - 25.0, best + 25.0, 1.0);
+  return nominal_hz / (1.0 + best * 1e-6);
+}
+
 TimeUs find_message_start(std::span<const estimator::PolarityEvent> events, estimator::OokDecoder::Config decoder) {
   if (events.empty()) return 0;
   decoder.trace_capacity = 0;
@@ -182,7 +285,13 @@ RealComparison compare_real(const Scenario& scenario, std::span<const estimator:
   c.sim = measure_pooled(sim_events, sim_t0, tx.bit_rate_hz, c.bits, tx.message, dec);
   c.sim_t0_us = sim_t0;
   c.real_t0_us = find_message_start(real_events, dec);
-  c.real = measure_pooled(real_events, c.real_t0_us, tx.bit_rate_hz, c.bits, tx.message, dec);
+  const std::vector<std::uint8_t> line = estimator::encode_text(tx.message, tx.framing);
+  const std::span<const std::uint8_t> sent_line(line.data(), std::min(line.size(), c.bits));
+  c.real_bit_rate_hz = estimate_bit_rate(real_events, c.real_t0_us, tx.bit_rate_hz, sent_line);
+  // The decoder is given the nominal rate, as a user would: it resynchronises on every start bit.
+  c.real = measure_pooled(real_events, c.real_t0_us, c.real_bit_rate_hz, c.bits, tx.message, dec);
+  c.sim_profiles = pooled_profiles(sim_events, c.sim_t0_us, tx.bit_rate_hz, c.bits, line);
+  c.real_profiles = pooled_profiles(real_events, c.real_t0_us, c.real_bit_rate_hz, c.bits, line);
   return c;
 }
 

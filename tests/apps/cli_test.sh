@@ -55,6 +55,15 @@ if [ -f "$shared/wang2022/504hz_100m.csv.gz" ]; then
   check "decode the 504 Hz beacon" 0 "$evlink" decode --json --bit-rate 504 \
         --message "$shared/wang2022/message.txt" "$shared/wang2022/504hz_100m.csv.gz"
   grep -q '"character_accuracy":1' "$tmp/out" || { echo "FAIL 504 Hz beacon not decoded exactly"; cat "$tmp/out" | head -c 600; fail=1; }
+  if "$evlink" compare-real --help > /dev/null 2>&1; then
+    check "compare-real on an excerpt, in band, with plots" 0 "$evlink" compare-real --bits 330 --band 1.5 \
+          --plots "$tmp/plots" "$src/scenarios/real/wang2022_504hz_100m.yaml" "$shared/wang2022/504hz_100m.csv.gz"
+    for k in rate bins bits edges; do
+      [ -s "$tmp/plots/wang2022_504hz_100m_$k.png" ] || { echo "FAIL compare-real wrote no $k plot"; fail=1; }
+    done
+    check "compare-real fails outside a tight band" 1 "$evlink" compare-real --bits 330 --band 1.01 \
+          "$src/scenarios/real/wang2022_504hz_100m.yaml" "$shared/wang2022/504hz_100m.csv.gz"
+  fi
 fi
 if "$evlink" simulate --help > /dev/null 2>&1; then
   check "simulate the CI scenario to EVT3" 0 "$evlink" simulate -q "$src/scenarios/ci_small.yaml" -o "$tmp/sim.raw" \

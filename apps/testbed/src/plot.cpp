@@ -23,7 +23,9 @@ void write_png(const Image& image, const std::filesystem::path& path) {
   // cv::Mat over the caller's bytes: imencode only reads them.
   const cv::Mat mat(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.bgr.data()));
   std::vector<std::uint8_t> png;
-  if (!cv::imencode(".png", mat, png)) throw IoError(path.string() + ": PNG encoding failed");
+  // Strongest deflate: charts are written once and kept (reports, docs), so size beats time.
+  const std::vector<int> params{cv::IMWRITE_PNG_COMPRESSION, 9};
+  if (!cv::imencode(".png", mat, png, params)) throw IoError(path.string() + ": PNG encoding failed");
   write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 

@@ -50,6 +50,39 @@ struct PooledStreamStats {
   std::string decoded;                 ///< decoded text
 };
 
+/// Curves of one pooled stream for the comparison plots (docs/sim-to-real.md, `compare-real
+/// --plots`), over the same span as PooledStreamStats.
+struct PooledProfiles {
+  /// Event rate in consecutive quarter-bit bins from t0 (events/s), 4 · bits values.
+  std::vector<double> rate_eps;
+  /// Share of quarter-bit bins holding k events, k = 0 .. size − 1 (fraction; sums to 1).
+  std::vector<double> bin_histogram;
+  /// Share of bits holding [k·w, (k + 1)·w) events, w = bit_histogram_width (fraction; sums to 1).
+  std::vector<double> bit_histogram;
+  int bit_histogram_width = 1;  ///< events per class of bit_histogram (about 50 classes)
+  /// Mean events of the edge's own polarity (ON after a rise, OFF after a fall) per eighth of a
+  /// bit, around isolated edges (the two bits before equal, the four from the edge on equal), from
+  /// one bit before the edge to four after it (kEdgeBins values): [0] rises, [1] falls.
+  static constexpr int kEdgeBinsPerBit = 8;
+  static constexpr int kEdgeBins = 5 * kEdgeBinsPerBit;
+  std::array<std::vector<double>, 2> edge_profile;
+  std::array<std::size_t, 2> edge_count{};  ///< isolated rises and falls averaged
+};
+
+/// The curves of `events` (time-sorted) over [t0_us, t0_us + bits · T); `line` holds the line
+/// level (1 = LED on) of each bit of the span from t0 (it may be shorter: edges are looked for
+/// where it is defined).
+[[nodiscard]] PooledProfiles pooled_profiles(std::span<const estimator::PolarityEvent> events, TimeUs t0_us,
+                                             double bit_rate_hz, std::size_t bits, std::span<const std::uint8_t> line);
+
+/// The bit rate a pooled stream actually carries (bit/s), near `nominal_hz`: the recordings'
+/// transmitter and camera clocks differ by a few hundred ppm, which over a whole message shifts
+/// the bit grid by bits and would smear every per-bit statistic. The rate is the one, within
+/// ±max_ppm of the nominal rate, whose bit grid from t0 puts the most events of the right
+/// polarity in the first half bit after each edge of `line` (the sent bits from t0).
+[[nodiscard]] double estimate_bit_rate(std::span<const estimator::PolarityEvent> events, TimeUs t0_us,
+                                       double nominal_hz, std::span<const std::uint8_t> line, double max_ppm = 3000.0);
+
 /// Options of compare_real() and its parts.
 struct RealCompareConfig {
   std::size_t bits = 0;        ///< bit periods analysed; 0 = the whole message (bits, ≥ 0)
@@ -91,13 +124,20 @@ struct RealComparison {
   PixelBox box;
   TimeUs real_t0_us = 0;   ///< analysed span of the recording starts here (µs)
   TimeUs sim_t0_us = 0;    ///< and of the emulated stream here (µs)
+  /// The recording's bit rate as measured by estimate_bit_rate() (bit/s): its span, statistics
+  /// and curves use it (the emulated stream runs at the nominal rate, exactly); both decoders are
+  /// given the nominal rate.
+  double real_bit_rate_hz = 0.0;
   PooledStreamStats real;
   PooledStreamStats sim;
+  PooledProfiles real_profiles;  ///< the curves of both streams, for plots
+  PooledProfiles sim_profiles;
 };
 
-/// The whole comparison: the real stream is analysed from find_message_start(), the emulated one
-/// from the commanded start of its first message, over the same number of bits, with the scenario's decoder
-/// configuration (and, with true_bit_rate, the transmitter's bit rate).
+/// The whole comparison: the real stream is analysed from find_message_start() at its measured
+/// bit rate (estimate_bit_rate), the emulated one from the commanded start of its first message
+/// at the nominal rate, over the same number of bits, with the scenario's decoder configuration
+/// (and, with true_bit_rate, the transmitter's nominal bit rate given to the decoder).
 [[nodiscard]] RealComparison compare_real(const Scenario& scenario,
                                           std::span<const estimator::PolarityEvent> real_events,
                                           const RealCompareConfig& config);
