@@ -4,12 +4,14 @@
 # Every assumption, with its source, is listed in docs/sim-to-real.md; in short:
 # - message, framing, bit rate, range, outdoor light: the recording's README (sources: the
 #   authors' encoder and file names);
-# - camera: EVK4 geometry with the 8 mm f/2.8 default lens (the paper's camera and lens are not
-#   in the recording's documentation; an assumption);
+# - camera: EVK4 geometry with the 8 mm f/2.8 default lens behind a neutral-density filter ND 3.0
+#   (transmission 0.001); the camera, lens and filter are not in the recording's documentation.
+#   The filter is inferred: the recorded pixels answer ON and OFF edges alike and slowly, as the
+#   evk4 photoreceptor does only under its 50 lux low-light knee (docs/sim-to-real.md);
 # - LED brightness and spot size: not published; set so that the emulated stream has the real
 #   one's event counts (calibration, docs/sim-to-real.md). The spot blur stands for the halo of a
 #   bright LED seen through real optics, which makes the whole 7 × 7 pooling box fire;
-# - emulator section: the calibrated pixel parameters, identical in both wang2022 scenarios;
+# - pixel: the evk4 preset, unchanged (no emulator section), as in every scenario;
 # - estimator section: the decoder settings both streams are decoded with (the paper's thresholds).
 schema: 1
 name: wang2022_3125hz_30m
@@ -20,10 +22,11 @@ seed: 30
 camera:
   f_number: 2.8
   focus_distance_m: 30
-  lens_blur_sigma_px: 2.5         # calibrated: spot halo, see the header
+  lens_transmission: 0.001        # inferred: ND 3.0 filter, see the header
+  lens_blur_sigma_px: 2.0         # calibrated: spot halo, see the header
 transmitters:
   - name: beacon
-    led: {type: custom, intensity_cd: 10000, emitter_diameter_mm: 10}   # calibrated, see the header
+    led: {type: custom, intensity_cd: 25000, emitter_diameter_mm: 10}   # calibrated, see the header
     bit_rate_hz: 3125
     framing: uart_7e2_msb
     message_file: ../messages/sonnet18.txt
@@ -36,16 +39,8 @@ background:
   illuminance_lux: 0
   daylight_lux: 100000         # README: "outdoors"; assumed the same full sunlight as the 100 m take
   reflectance: 0.18            # grey-world backdrop (assumed)
-# Calibrated against both recordings with one parameter set (docs/sim-to-real.md): the camera of
-# the recordings responds far more slowly than the evk4 preset's photoreceptor; clamping its
-# cutoff at 200 Hz (evk4: 12 kHz) reproduces the event counts, their spread over the bit and the
-# decoder's signal levels at both ranges and bit rates (the evk4 low-light floor of 300 Hz is then
-# lowered to the linear law's, 1 Hz: it lies above that clamp). Everything else is the evk4 preset.
-emulator:
-  preset: evk4
-  pixel:
-    cutoff_max_hz: 200
-    cutoff_min_hz: 1
+# Calibrated against both recordings with one parameter set (docs/sim-to-real.md): the same LED,
+# filter, spot and backdrop in both twins; only the range and the bit rate differ.
 # The pooled streams carry ON and OFF events alike: the decoder uses the paper's thresholds
 # (the tracked pipeline's default centres them for mostly-ON region events).
 estimator:

@@ -19,16 +19,18 @@ EmulatorConfig EmulatorConfig::evk4() {
   p.lowpass = true;
   p.cutoff_ref_hz = 4000.0;
   p.cutoff_ref_lux = 1000.0;
-  // Low-light floor: v2e's photoreceptor law f_3dB·(I + 20)/275 (v2ecore/emulator_utils.py) keeps
-  // 20/275 = 7.3 % of the bright-end cutoff at zero light; 7.3 % of 4 kHz is 290 Hz. The linear
-  // law alone gives ~10 Hz on an indoor background (2 lux), a 16 ms OFF relaxation: a static or
-  // slow LED blinking at kHz rates then fires almost nothing after its first edge, whereas Wang
-  // et al. decoded static LEDs indoors up to 4 kbit/s, and the IMX636's quoted low-light latency
-  // is < 1 ms at 5 lux (research/simulators.md §c). docs/emulator.md, "Low-light bandwidth".
-  p.cutoff_min_hz = 300.0;
-  // placeholder: lets a bright 10 kHz OOK through (">10 000 fps" spec). The Wang et al. 2022
-  // beacon recordings need 200 Hz (docs/sim-to-real.md); that camera and its biases are unknown,
-  // so their twins set it in their emulator section and this default stays.
+  // Low-light floor, calibrated on the Wang et al. 2022 beacon recordings (docs/sim-to-real.md):
+  // their pixels respond alike to ON and OFF edges with a ~0.8 ms time constant, which is this
+  // floor (τ = 1/(2π·200 Hz)). It is the order of v2e's photoreceptor law f_3dB·(I + 20)/275
+  // (v2ecore/emulator_utils.py), which keeps 7.3 % of the bright-end cutoff at zero light (290 Hz
+  // of 4 kHz). The linear law alone gives ~10 Hz on an indoor background (2 lux), a 16 ms OFF
+  // relaxation: a static or slow LED blinking at kHz rates then fires almost nothing after its
+  // first edge, whereas Wang et al. decoded static LEDs indoors up to 4 kbit/s, and the IMX636's
+  // quoted low-light latency is < 1 ms at 5 lux (research/simulators.md §c). docs/emulator.md,
+  // "Low-light bandwidth".
+  p.cutoff_min_hz = 200.0;
+  // placeholder: lets a bright 10 kHz OOK through (">10 000 fps" spec); the recordings above
+  // never reach it (their pixels stay under the 50 lux knee of the floor).
   p.cutoff_max_hz = 12000.0;
   // Thresholds: the research note's recommended span θ ≈ 0.1–0.4 (simulators.md §c); OFF a little
   // above ON so that ON:OFF ≈ 1.1, as in the Wang et al. 2022 beacon recordings (1.13).

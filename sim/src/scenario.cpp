@@ -18,10 +18,10 @@ LedConfig led_preset(LedType type) {
   LedConfig led;
   led.type = type;
   if (type == LedType::kBright) {
-    // High-power LED behind a small lens: 20 cd, 8 mm aperture, brighter core (inner 40 % of the
+    // High-power LED behind a small lens: 30 cd, 8 mm aperture, brighter core (inner 40 % of the
     // radius at 4× the radiance of the rim). Calibrated on the emulated range sweep: still read
     // at 60 m, as in the paper (docs/scenarios.md, "LED presets").
-    led.intensity_cd = 20.0;
+    led.intensity_cd = 30.0;
     led.emitter_diameter_mm = 8.0;
     led.profile = {render::RadialRing{0.4, 4.0}, render::RadialRing{1.0, 1.0}};
   } else {

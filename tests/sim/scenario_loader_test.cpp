@@ -63,6 +63,23 @@ TEST(ScenarioLoader, EveryFileInScenariosLoads) {
   EXPECT_GE(sweeps, 2);
 }
 
+TEST(ScenarioLoader, EveryScenarioRunsTheEvk4PresetUnchanged) {
+  // The pixel and sensor preset calibrated on the real recordings (docs/sim-to-real.md) is the
+  // one every scenario in scenarios/ runs, the real recordings' twins included: none overrides it.
+  int scenarios = 0;
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(kScenarios)) {
+    if (e.path().extension() != ".yaml" || is_sweep_file(e.path())) continue;
+    SCOPED_TRACE(e.path().string());
+    const Scenario s = load_scenario(e.path());
+    emulator::EmulatorConfig expected = emulator::EmulatorConfig::evk4();
+    expected.pixel.seed = s.emulator_config.pixel.seed;  // derived from the scenario's seed
+    EXPECT_TRUE(s.emulator_config.pixel == expected.pixel);
+    EXPECT_TRUE(s.emulator_config.sensor == expected.sensor);
+    ++scenarios;
+  }
+  EXPECT_GE(scenarios, 10);
+}
+
 TEST(ScenarioLoader, ReadsFieldsAndDefaults) {
   const Scenario s = ScenarioDocument::from_string(kBase, "t.yaml").load();
   EXPECT_EQ(s.duration_us, 10000);

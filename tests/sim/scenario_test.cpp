@@ -55,7 +55,7 @@ TEST(LedPresets, PeakContrastIsTheDocumentedTable) {
   }
   EXPECT_NEAR(reference_contrast(LedType::kNormal, 15.0), 1.30, 0.02);
   EXPECT_NEAR(reference_contrast(LedType::kNormal, 60.0), 0.16, 0.02);
-  EXPECT_NEAR(reference_contrast(LedType::kBright, 60.0), 2.50, 0.05);
+  EXPECT_NEAR(reference_contrast(LedType::kBright, 60.0), 2.91, 0.05);
 }
 
 TEST(LedPresets, AreValidAndDistinct) {

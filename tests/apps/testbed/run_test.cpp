@@ -156,7 +156,7 @@ TEST(Run, AStaticLedIndoorsIsReadThanksToTheLowLightBandwidthFloor) {
     if (extra != nullptr) doc.apply_override(extra);
     return doc.load();
   };
-  // WHEN it is emulated with the evk4 preset (300 Hz floor) and with the linear law alone (1 Hz)
+  // WHEN it is emulated with the evk4 preset (200 Hz floor) and with the linear law alone (1 Hz)
   const RunResult floor = run_scenario(scene(nullptr), c);
   const RunResult no_floor = run_scenario(scene("emulator.pixel.cutoff_min_hz=1"), c);
   // THEN only the floor lets the pixels relax between the bits: with the linear law (~10 Hz on

@@ -39,8 +39,8 @@ TEST(PixelModel, CutoffRisesWithIrradianceAndIsClamped) {
   EXPECT_NEAR(m.cutoff_hz(999.0), 4000.0, 1e-9);  // f_ref at J = I_ref
   EXPECT_LT(m.cutoff_hz(100.0), m.cutoff_hz(500.0));
   EXPECT_DOUBLE_EQ(m.cutoff_hz(1e7), 12000.0);
-  EXPECT_DOUBLE_EQ(m.cutoff_hz(0.0), 300.0);   // the low-light floor (4 kHz · I_dark / I_ref = 4 Hz below it)
-  EXPECT_DOUBLE_EQ(m.cutoff_hz(10.0), 300.0);  // 44 Hz by the linear law
+  EXPECT_DOUBLE_EQ(m.cutoff_hz(0.0), 200.0);   // the low-light floor (4 kHz · I_dark / I_ref = 4 Hz below it)
+  EXPECT_DOUBLE_EQ(m.cutoff_hz(10.0), 200.0);  // 44 Hz by the linear law
   EmulatorConfig linear = EmulatorConfig::evk4();
   linear.pixel.cutoff_min_hz = 1.0;
   EXPECT_DOUBLE_EQ(PixelModel(linear, kSmall).cutoff_hz(0.0), 4.0);

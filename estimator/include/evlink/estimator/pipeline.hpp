@@ -95,7 +95,11 @@ struct PipelineConfig {
   /// (σ < 1 px, ~10 events per bit) inside the region when a packet after a dark run moves the
   /// track by 2–3 px: range sweep, normal LED at 1 kbit/s, 8–15 m: 78 / 67 / 17 % words with
   /// 1 px, 89 / 83 / 39 % with 2 px (the oracle 94 / 94 / 61 %); no other paper scenario moves.
-  double region_sigma = 2.5;
+  /// region_sigma 2.0 (it was 2.5): on the disk at 10,000 px/s and 1 kbit/s the track leads the
+  /// LED by 3–8 px after dark runs, and a wider region then holds the leading edge's motion
+  /// events (GA-UKF 75 % words with 2.5, 85 % with 2.25, 100 % with 2.0); it costs the range
+  /// sweep's dim, distant LEDs a few points (docs/results.md).
+  double region_sigma = 2.0;
   double region_floor_px = 2.0;
   bool threaded = false;                   ///< decode in a second thread
   std::size_t shared_buffer_items = 1 << 18;  ///< SPSC capacity (items of 16 B)

@@ -43,12 +43,16 @@ struct PixelConfig {
   double hot_pixel_fraction = 2e-5; ///< fraction of hot pixels
   double hot_pixel_rate_hz = 20.0;  ///< event rate of a hot pixel (Hz), random polarity
   std::uint64_t seed = 1;           ///< seeds every random draw of the emulator
+
+  [[nodiscard]] bool operator==(const PixelConfig&) const = default;
 };
 
 /// Sensor back-end after the pixels.
 struct SensorConfig {
   double erc_max_rate_eps = 0.0;    ///< ERC: at most this many events/s pass (0 = off) (events/s)
   TimeUs erc_period_us = 200;       ///< ERC counting period; divides window_us (µs)
+
+  [[nodiscard]] bool operator==(const SensorConfig&) const = default;
 };
 
 /// Everything the emulators need.
@@ -68,6 +72,8 @@ struct EmulatorConfig {
   double keyframe_max_motion_px = 0.5;
   /// ... but never below this spacing (µs): a faster background then moves further per key.
   double keyframe_min_us = 10.0;
+
+  [[nodiscard]] bool operator==(const EmulatorConfig&) const = default;
 
   /// EVK4 / IMX636 with default biases (values and sources in emulator_config.cpp and docs).
   [[nodiscard]] static EmulatorConfig evk4();
