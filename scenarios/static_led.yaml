@@ -1,5 +1,5 @@
 # A static bright LED in the middle of the image, 5 m away outdoors, sending a short greeting at
-# 5 kHz. Indoors works too since the evk4 preset has a low-light bandwidth floor (300 Hz): with
+# 5 kHz. Indoors works too since the evk4 preset has a low-light bandwidth floor (200 Hz): with
 # `--set led=normal --set background.daylight_lux=0` the normal LED at 300 lux decodes 98.7 % of
 # the characters, and 0 % without the floor (`--set emulator.pixel.cutoff_min_hz=1`: a pixel on a
 # dim background then relaxes at ~10 Hz after an OFF edge). docs/results.md, "A static LED indoors".
