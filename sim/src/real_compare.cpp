@@ -319,8 +319,8 @@ std::vector<ComparedStatistic> compared_statistics(const RealComparison& c) {
       {"empty quarter-bit bins", "fraction", r.quarter_bin_empty_fraction, s.quarter_bin_empty_fraction, false},
       {"decoder level p99", "L", r.level_p99, s.level_p99, true},
       {"decoder level -p01", "L", -r.level_p01, -s.level_p01, true},
-      {"decoder theta_on", "L", r.theta_on, s.theta_on, false},
-      {"decoder -theta_off", "L", -r.theta_off, -s.theta_off, false},
+      {"decoder theta_on", "L", r.theta_on, s.theta_on, true},
+      {"decoder -theta_off", "L", -r.theta_off, -s.theta_off, true},
       {"character accuracy", "fraction", r.character_accuracy, s.character_accuracy, true},
       {"bit accuracy", "fraction", r.bit_accuracy, s.bit_accuracy, true},
   };

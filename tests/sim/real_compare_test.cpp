@@ -238,7 +238,7 @@ TEST(RealCompare, RealRecordingsStayInTheirBand) {
       ++banded;
       EXPECT_TRUE(within_factor(st.real, st.sim, 1.5)) << st.name << ": real " << st.real << ", sim " << st.sim;
     }
-    EXPECT_GE(banded, 12);
+    EXPECT_GE(banded, 14);
     // Both recordings start inside a message: the span starts at the next message start.
     EXPECT_GT(c.real_t0_us, real.front().t + 100'000);
     EXPECT_GT(c.real.character_accuracy, 0.9);  // the excerpt is the message's start, not a tail
