@@ -8,9 +8,10 @@
 #   (transmission 0.001); the camera, lens and filter are not in the recording's documentation.
 #   The filter is inferred: the recorded pixels answer ON and OFF edges alike and slowly, as the
 #   evk4 photoreceptor does only under its 50 lux low-light knee (docs/sim-to-real.md);
-# - LED brightness and spot size: not published; set so that the emulated stream has the real
-#   one's event counts (calibration, docs/sim-to-real.md). The spot blur stands for the halo of a
-#   bright LED seen through real optics, which makes the whole 7 × 7 pooling box fire;
+# - LED brightness, its light's fluctuation and the spot size: not published; set so that the
+#   emulated stream has the real one's event counts and their spread (docs/sim-to-real.md).
+#   The spot blur stands for the halo of a bright LED seen through real optics, which makes the
+#   whole 7 × 7 pooling box fire;
 # - pixel: the evk4 preset, unchanged (no emulator section), as in every scenario;
 # - estimator section: the decoder settings both streams are decoded with (the paper's thresholds).
 schema: 1
@@ -29,6 +30,10 @@ transmitters:
     led: {type: custom, intensity_cd: 25000, emitter_diameter_mm: 10}   # calibrated, see the header
     bit_rate_hz: 504
     framing: uart_7e2_msb
+    # calibrated: the beacon's light at the camera fluctuates from edge to edge (scintillation
+    # over the sunlit path), which spreads the real events per bit; see the header
+    scintillation_sigma: 0.3
+    scintillation_hz: 100
     message_file: ../messages/sonnet18.txt
     repeats: 1
     motion:

@@ -116,6 +116,10 @@ void validate(const TransmitterConfig& tx) {
   if (tx.idle_gap_us) {
     require(*tx.idle_gap_us >= 0.0 && *tx.idle_gap_us <= 1e10, "idle_gap_us", "must be in [0, 1e10] µs");
   }
+  require(std::isfinite(tx.scintillation_sigma) && tx.scintillation_sigma >= 0.0 && tx.scintillation_sigma <= 2.0,
+          "scintillation_sigma", "must be in [0, 2] (log units)");
+  require(std::isfinite(tx.scintillation_hz) && tx.scintillation_hz > 0.0 && tx.scintillation_hz <= 1e5,
+          "scintillation_hz", "must be in (0, 1e5] Hz");
 }
 
 void validate(const CameraConfig& camera) {

@@ -335,6 +335,8 @@ TransmitterConfig read_transmitter(Section& s, std::size_t index) {
   t.bit_rate_hz = s.number("bit_rate_hz", "Hz", t.bit_rate_hz);
   t.rise_time_us = s.number("rise_time_us", "µs", t.rise_time_us);
   t.fall_time_us = s.number("fall_time_us", "µs", t.fall_time_us);
+  t.scintillation_sigma = s.number("scintillation_sigma", "log units", t.scintillation_sigma);
+  t.scintillation_hz = s.number("scintillation_hz", "Hz", t.scintillation_hz);
   t.framing = s.choice<FrameFormat>("framing", {{"uart_7e2_msb", FrameFormat::kUart7E2MsbFirst},
                                                  {"uart_8n1_lsb", FrameFormat::kUart8N1LsbFirst}})
                   .value_or(t.framing);

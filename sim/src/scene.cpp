@@ -2,8 +2,10 @@
 #include "evlink/sim/scene.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include "evlink/core/error.hpp"
 #include "evlink/render/analytic_renderer.hpp"
@@ -62,6 +64,30 @@ TransmitterModel::TransmitterModel(const TransmitterConfig& config, std::shared_
       schedule_(schedule_config(config, duration_us)),
       motion_(make_motion(config.motion, camera, camera_path_->pose(0.0), duration_us, seed)) {
   validate(config.led);
+  if (config.scintillation_sigma > 0.0) {
+    // Knots every 1/scintillation_hz from t = 0 to past the end, seeded apart from the motion.
+    knot_us_ = 1e6 / config.scintillation_hz;
+    const auto n = static_cast<std::size_t>(std::ceil(duration_us / knot_us_)) + 2;
+    std::mt19937_64 rng(seed ^ 0x5c1e7111a7e5ULL);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    knot_values_.resize(n);
+    for (double& v : knot_values_) v = config.scintillation_sigma * normal(rng);
+    const std::span<const double> b = schedule_.breakpoints();
+    breaks_.reserve(b.size() + n);
+    for (std::size_t k = 1; k < n; ++k) breaks_.push_back(static_cast<double>(k) * knot_us_);
+    const std::size_t knots_end = breaks_.size();
+    breaks_.insert(breaks_.end(), b.begin(), b.end());
+    std::inplace_merge(breaks_.begin(), breaks_.begin() + static_cast<std::ptrdiff_t>(knots_end), breaks_.end());
+    breaks_.erase(std::unique(breaks_.begin(), breaks_.end()), breaks_.end());
+  }
+}
+
+double TransmitterModel::fluctuation(double t_us) const noexcept {
+  if (knot_values_.empty()) return 1.0;
+  const double x = std::max(t_us, 0.0) / knot_us_;
+  const auto k = std::min(static_cast<std::size_t>(x), knot_values_.size() - 2);
+  const double f = std::min(x - static_cast<double>(k), 1.0);
+  return std::exp(knot_values_[k] + (knot_values_[k + 1] - knot_values_[k]) * f);
 }
 
 Eigen::Vector2d TransmitterModel::position_px(double t_us) const {
@@ -155,7 +181,7 @@ render::SceneInstant Scene::instant(double t_us) const {
   }
   for (const TransmitterModel& t : transmitters_) {
     s.transmitters.push_back(t.emitter(t_us));
-    s.modulation.push_back(t.modulation(t_us));
+    s.modulation.push_back(t.light(t_us));
   }
   for (std::size_t k = 0; k < distractors_.size(); ++k) {
     render::Emitter e = distractors_[k];

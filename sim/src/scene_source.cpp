@@ -262,8 +262,8 @@ emulator::TransmitterSample SceneSource::transmitter(std::size_t i, double t_us,
   out.x_px = shape.centre_px.x();
   out.y_px = shape.centre_px.y();
   out.modulation = side == emulator::Side::kBefore
-                       ? tx.modulation(std::nextafter(t_us, -std::numeric_limits<double>::infinity()))
-                       : tx.modulation(t_us);
+                       ? tx.light(std::nextafter(t_us, -std::numeric_limits<double>::infinity()))
+                       : tx.light(t_us);
   out.shape = emulator::TransmitterSample::Shape::kStencil;
   if (!shape.visible) {
     out.modulation = 0.0;

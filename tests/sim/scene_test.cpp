@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "evlink/core/error.hpp"
@@ -55,6 +56,57 @@ TEST(Scene, FootprintAndModulationMatchTheTransmitter) {
   }
   EXPECT_TRUE(scene.background_static());
   EXPECT_EQ(tx.bit_edges().size(), tx.schedule().frame_bits().size() + 1);
+}
+
+TEST(Scene, ScintillationIsLogNormalLinearBetweenKnotsAndSeeded) {
+  // GIVEN the LED steady (σ = 0) and fluctuating (σ = 0.3 at 500 knots/s) over 2 s
+  Scenario s = base();
+  s.duration_us = 2'000'000;
+  const Scene steady(s);
+  s.transmitters[0].scintillation_sigma = 0.3;
+  s.transmitters[0].scintillation_hz = 500.0;
+  const Scene scene(s);
+  const TransmitterModel& tx = scene.transmitter(0);
+  // THEN steady light is the modulation itself, with the schedule's breakpoints only
+  for (const double t : {0.0, 1234.5, 50'000.0}) {
+    EXPECT_EQ(steady.transmitter(0).light(t), steady.transmitter(0).modulation(t));
+  }
+  EXPECT_EQ(steady.transmitter(0).breakpoints().size(), steady.transmitter(0).schedule().breakpoints().size());
+  // ln(fluctuation) at the knots (2 ms apart) has mean 0 and standard deviation σ (1000 knots:
+  // the mean within 3 standard errors, the deviation within 10 %)
+  double sum = 0.0;
+  double sum2 = 0.0;
+  const int n = 1000;
+  for (int k = 0; k < n; ++k) {
+    const double v = std::log(tx.fluctuation(2000.0 * k));
+    sum += v;
+    sum2 += v * v;
+  }
+  const double mean = sum / n;
+  const double sd = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_LT(std::abs(mean), 3.0 * 0.3 / std::sqrt(static_cast<double>(n)));
+  EXPECT_NEAR(sd, 0.3, 0.03);
+  // ln is linear between knots, and light = modulation × fluctuation
+  for (int k = 0; k < 50; ++k) {
+    const double a = std::log(tx.fluctuation(2000.0 * k));
+    const double b = std::log(tx.fluctuation(2000.0 * (k + 1)));
+    EXPECT_NEAR(std::log(tx.fluctuation(2000.0 * k + 500.0)), 0.75 * a + 0.25 * b, 1e-12);
+    EXPECT_DOUBLE_EQ(tx.light(2000.0 * k + 700.0), tx.modulation(2000.0 * k + 700.0) * tx.fluctuation(2000.0 * k + 700.0));
+  }
+  // the breakpoints are sorted and hold every knot and every modulation breakpoint
+  const std::span<const double> br = tx.breakpoints();
+  EXPECT_TRUE(std::is_sorted(br.begin(), br.end()));
+  for (const double b : tx.schedule().breakpoints()) EXPECT_TRUE(std::binary_search(br.begin(), br.end(), b)) << b;
+  for (int k = 1; k < 1000; ++k) EXPECT_TRUE(std::binary_search(br.begin(), br.end(), 2000.0 * k)) << k;
+  // the same scenario seed gives the same fluctuation, another seed another one
+  const Scene again(s);
+  s.seed += 1;
+  const Scene other(s);
+  EXPECT_EQ(again.transmitter(0).fluctuation(12'345.0), tx.fluctuation(12'345.0));
+  EXPECT_NE(other.transmitter(0).fluctuation(12'345.0), tx.fluctuation(12'345.0));
+  // and out-of-range values name their field
+  s.transmitters[0].scintillation_sigma = -0.1;
+  EXPECT_THROW({ const Scene bad(s); }, ConfigError);
 }
 
 TEST(Scene, DistractorsFlickerAtTheirMainsFrequency) {

@@ -116,6 +116,11 @@ struct TransmitterConfig {
   int idle_level = 1;                              ///< line level between frames (0 or 1)
   std::optional<double> lead_in_us;                ///< idle before the first frame (default 20 bits)
   std::optional<double> idle_gap_us;               ///< idle between repeats (default 20 bits)
+  /// Fluctuation of the LED's light at the camera (atmospheric scintillation over a long path,
+  /// driver ripple): the light is multiplied by exp(σ n(t)), n linear between independent
+  /// standard-normal knots scintillation_hz apart, seeded by the scenario (median unchanged).
+  double scintillation_sigma = 0.0;                ///< σ of ln(light) at the knots (log units); 0 = steady
+  double scintillation_hz = 500.0;                 ///< knots per second (Hz), (0, 1e5]
   MotionConfig motion = StaticMotionConfig{};
 };
 void validate(const TransmitterConfig& tx);

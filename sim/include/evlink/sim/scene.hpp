@@ -60,12 +60,19 @@ class TransmitterModel {
   [[nodiscard]] Eigen::Vector2d position_px(double t_us) const;
   /// Image-plane velocity (px/s), central difference over ±0.5 µs.
   [[nodiscard]] Eigen::Vector2d velocity_px_s(double t_us) const;
-  /// m(t) ∈ [0, 1].
+  /// m(t) ∈ [0, 1]: the LED's commanded output (its driver's level and ramps).
   [[nodiscard]] double modulation(double t_us) const noexcept { return schedule_.modulation(t_us); }
+  /// exp(σ n(t)): the fluctuation of its light at the camera (1 when scintillation_sigma = 0).
+  [[nodiscard]] double fluctuation(double t_us) const noexcept;
+  /// m(t) · fluctuation(t): the factor on the full-intensity footprint the camera receives.
+  [[nodiscard]] double light(double t_us) const noexcept { return modulation(t_us) * fluctuation(t_us); }
   /// Every bit boundary (µs).
   [[nodiscard]] std::span<const double> bit_edges() const noexcept { return schedule_.bit_edges(); }
-  /// Instants where m(t) has a kink (µs).
-  [[nodiscard]] std::span<const double> breakpoints() const noexcept { return schedule_.breakpoints(); }
+  /// Instants where light(t) has a kink (µs): m's transitions and ramp ends, and the
+  /// fluctuation's knots.
+  [[nodiscard]] std::span<const double> breakpoints() const noexcept {
+    return knot_values_.empty() ? schedule_.breakpoints() : std::span<const double>(breaks_);
+  }
   /// The emitter at t, at full intensity.
   [[nodiscard]] render::Emitter emitter(double t_us) const;
   /// Footprint at t at full intensity: centre, ellipse, flux, peak, PSF σ, defocus radius.
@@ -79,6 +86,9 @@ class TransmitterModel {
   render::Camera camera_;
   Transmitter schedule_;
   std::unique_ptr<Motion> motion_;
+  double knot_us_ = 0.0;               // fluctuation knot spacing (µs)
+  std::vector<double> knot_values_;    // σ n_k at t = k · knot_us_ (empty: steady)
+  std::vector<double> breaks_;         // schedule breakpoints ∪ knots (when fluctuating)
 };
 
 class Scene {
