@@ -102,7 +102,7 @@ testbed::LineChart::Config chart(std::string title, std::string x_label, std::st
   return cfg;
 }
 
-// The three plots of docs/sim-to-real.md, named after the scenario.
+// The four plots of docs/sim-to-real.md, named after the scenario.
 void write_plots(const sim::RealComparison& c, const sim::Scenario& scenario, const std::filesystem::path& dir,
                  std::size_t plot_bits) {
   std::filesystem::create_directories(dir);

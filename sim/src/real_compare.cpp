@@ -29,6 +29,36 @@ double percentile(const std::vector<double>& sorted, double q) {
   return sorted[std::min(k, sorted.size() - 1)];
 }
 
+// First event at or after t (events time-sorted).
+std::span<const estimator::PolarityEvent>::iterator first_from(std::span<const estimator::PolarityEvent> events,
+                                                               TimeUs t) {
+  return std::lower_bound(events.begin(), events.end(), t,
+                          [](const estimator::PolarityEvent& e, TimeUs u) { return e.t < u; });
+}
+
+// The span's events: [t0, ceil(t0 + bits · T)).
+std::span<const estimator::PolarityEvent> span_of(std::span<const estimator::PolarityEvent> events, TimeUs t0_us,
+                                                  double period_us, std::size_t bits) {
+  const auto t1_us = static_cast<TimeUs>(std::ceil(static_cast<double>(t0_us) + static_cast<double>(bits) * period_us));
+  const auto first = first_from(events, t0_us);
+  const auto last = std::lower_bound(first, events.end(), t1_us,
+                                     [](const estimator::PolarityEvent& e, TimeUs u) { return e.t < u; });
+  return {first, last};
+}
+
+// Events per quarter-bit bin on the bit grid from t0 (4 · bits bins; an event rounded onto the
+// span's end goes to the last bin).
+std::vector<std::uint32_t> quarter_bit_counts(std::span<const estimator::PolarityEvent> span, TimeUs t0_us,
+                                              double period_us, std::size_t bits) {
+  std::vector<std::uint32_t> counts(4 * bits, 0);
+  const double quarter_us = period_us / 4.0;
+  for (const estimator::PolarityEvent& e : span) {
+    const auto k = static_cast<std::size_t>(static_cast<double>(e.t - t0_us) / quarter_us);
+    ++counts[std::min(k, counts.size() - 1)];
+  }
+  return counts;
+}
+
 }  // namespace
 
 PooledStreamStats measure_pooled(std::span<const estimator::PolarityEvent> events, TimeUs t0_us, double bit_rate_hz,
@@ -38,11 +68,7 @@ PooledStreamStats measure_pooled(std::span<const estimator::PolarityEvent> event
   const double period_us = 1e6 / bit_rate_hz;
   const double span_us = static_cast<double>(bits) * period_us;
   const auto t1_us = static_cast<TimeUs>(std::ceil(static_cast<double>(t0_us) + span_us));
-  const auto first = std::lower_bound(events.begin(), events.end(), t0_us,
-                                      [](const estimator::PolarityEvent& e, TimeUs t) { return e.t < t; });
-  const auto last = std::lower_bound(first, events.end(), t1_us,
-                                     [](const estimator::PolarityEvent& e, TimeUs t) { return e.t < t; });
-  const std::span<const estimator::PolarityEvent> span(first, last);
+  const std::span<const estimator::PolarityEvent> span = span_of(events, t0_us, period_us, bits);
 
   PooledStreamStats s;
   s.span_s = span_us * 1e-6;
@@ -55,12 +81,8 @@ PooledStreamStats measure_pooled(std::span<const estimator::PolarityEvent> event
   s.on_off_ratio = off > 0 ? static_cast<double>(on) / static_cast<double>(off) : 0.0;
 
   // Quarter-bit bins aligned with the bit grid of the span (4 · bits bins).
-  std::vector<double> bins(4 * bits, 0.0);
-  const double quarter_us = period_us / 4.0;
-  for (const estimator::PolarityEvent& e : span) {
-    const auto k = static_cast<std::size_t>(static_cast<double>(e.t - t0_us) / quarter_us);
-    bins[std::min(k, bins.size() - 1)] += 1.0;
-  }
+  const std::vector<std::uint32_t> counts = quarter_bit_counts(span, t0_us, period_us, bits);
+  std::vector<double> bins(counts.begin(), counts.end());
   double total = 0.0;
   std::size_t empty = 0;
   for (const double b : bins) {
@@ -108,16 +130,10 @@ PooledProfiles pooled_profiles(std::span<const estimator::PolarityEvent> events,
   const double t0 = static_cast<double>(t0_us);
   PooledProfiles p;
 
-  // Quarter-bit counts on the bit grid of the span, then as rates and as a histogram.
+  // Quarter-bit counts on the bit grid of the span (as measure_pooled), as rates and histograms.
   const double quarter_us = period_us / 4.0;
-  std::vector<std::uint32_t> counts(4 * bits, 0);
-  const auto first = std::lower_bound(events.begin(), events.end(), t0_us,
-                                      [](const estimator::PolarityEvent& e, TimeUs t) { return e.t < t; });
-  for (auto it = first; it != events.end(); ++it) {
-    const auto k = static_cast<std::size_t>((static_cast<double>(it->t) - t0) / quarter_us);
-    if (k >= counts.size()) break;
-    ++counts[k];
-  }
+  const std::vector<std::uint32_t> counts =
+      quarter_bit_counts(span_of(events, t0_us, period_us, bits), t0_us, period_us, bits);
   p.rate_eps.resize(counts.size());
   std::uint32_t most = 0;
   for (std::size_t k = 0; k < counts.size(); ++k) {
@@ -147,9 +163,7 @@ PooledProfiles pooled_profiles(std::span<const estimator::PolarityEvent> events,
     if (b == line[i - 1] || line[i - 1] != line[i - 2] || line[i + 1] != b || line[i + 2] != b || line[i + 3] != b) continue;
     const int kind = b != 0 ? 0 : 1;  // 0: rise (ON events), 1: fall (OFF events)
     const double from = t0 + (static_cast<double>(i) - 1.0) * period_us;
-    const auto lo = std::lower_bound(events.begin(), events.end(), static_cast<TimeUs>(std::ceil(from)),
-                                     [](const estimator::PolarityEvent& e, TimeUs t) { return e.t < t; });
-    for (auto it = lo; it != events.end(); ++it) {
+    for (auto it = first_from(events, static_cast<TimeUs>(std::ceil(from))); it != events.end(); ++it) {
       const double x = (static_cast<double>(it->t) - from) / eighth_us;
       if (x >= PooledProfiles::kEdgeBins) break;
       if ((it->polarity > 0) == (kind == 0)) p.edge_profile[kind][static_cast<std::size_t>(x)] += 1.0;
@@ -177,8 +191,7 @@ double estimate_bit_rate(std::span<const estimator::PolarityEvent> events, TimeU
       const double edge = t0 + static_cast<double>(i) * period;
       const auto from = static_cast<TimeUs>(std::ceil(edge));
       const auto to = static_cast<TimeUs>(std::ceil(edge + 0.5 * period));
-      auto it = std::lower_bound(events.begin(), events.end(), from,
-                                 [](const estimator::PolarityEvent& e, TimeUs t) { return e.t < t; });
+      auto it = first_from(events, from);
       if (it == events.end()) break;
       const bool rise = line[i] != 0;
       for (; it != events.end() && it->t < to; ++it) hits += ((it->polarity > 0) == rise) ? 1U : 0U;

@@ -73,8 +73,6 @@ struct EmulatorConfig {
   /// ... but never below this spacing (µs): a faster background then moves further per key.
   double keyframe_min_us = 10.0;
 
-  [[nodiscard]] bool operator==(const EmulatorConfig&) const = default;
-
   /// EVK4 / IMX636 with default biases (values and sources in emulator_config.cpp and docs).
   [[nodiscard]] static EmulatorConfig evk4();
   /// Ideal pixel: infinite bandwidth, equal thresholds without mismatch, no refractory period,
