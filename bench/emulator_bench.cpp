@@ -208,6 +208,8 @@ int run_for(const char* name, double seconds, MakeSource make_source) {
               static_cast<unsigned long long>(st.emitted[0]), static_cast<unsigned long long>(st.emitted[1]),
               static_cast<unsigned long long>(st.emitted[2]), static_cast<unsigned long long>(st.emitted[3]),
               static_cast<unsigned long long>(st.max_window_events));
+  std::printf("pixels with stored state %zu of %zu (%.1f MB of it)\n", emu.stored_pixels(),
+              static_cast<std::size_t>(as_source(*src).geometry().width) * as_source(*src).geometry().height, static_cast<double>(emu.stored_pixels()) * 88e-6);
   return 0;
 }
 

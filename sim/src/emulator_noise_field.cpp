@@ -18,16 +18,20 @@ NoiseField::NoiseField(const PixelConfig& config, Geometry geometry, std::span<c
   const std::size_t n = static_cast<std::size_t>(geometry.width) * geometry.height;
   require(background.size() == n, "background", "must hold width × height irradiances (lux)");
   std::vector<double> rates(n);
-  for (int kind = 0; kind < 3; ++kind) {
+  for (int kind = 0; kind < 2; ++kind) {
     for (std::size_t i = 0; i < n; ++i) {
       const auto k = static_cast<std::uint32_t>(i);
-      rates[i] = kind == 0   ? leak_rate_hz(k)
-                 : kind == 1 ? shot_rate_hz(k, static_cast<double>(background_[i]))
-                             : hot_rate_hz(k);
+      rates[i] = kind == 0 ? leak_rate_hz(k) : shot_rate_hz(k, static_cast<double>(background_[i]));
     }
     kind_hz_[kind] = build_alias(rates, tables_[kind]);
     total_hz_ += kind_hz_[kind];
   }
+  // Hot pixels all fire at hot_pixel_rate_hz: a uniform pick among them, no table over the array.
+  for (std::uint32_t i = 0; i < n; ++i) {
+    if (hot_rate_hz(i) > 0.0) hot_pixels_.push_back(i);
+  }
+  kind_hz_[2] = static_cast<double>(hot_pixels_.size()) * config_.hot_pixel_rate_hz;
+  total_hz_ += kind_hz_[2];
 }
 
 double NoiseField::build_alias(std::vector<double>& rates, PixelArray<AliasCell>& table) {
@@ -82,10 +86,11 @@ NoiseField::FrameTrial NoiseField::frame_trial(std::uint32_t index, double lux, 
   const double shot = table ? emulator::shot_rate_hz(config_, lux) * shot_scale_[index] : shot_rate_hz(index, lux);
   const double rate = leak + shot + (table ? hot_hz_[index] : hot_rate_hz(index));
   const double p = std::min(1.0, rate * (t1_us - t0_us) * 1e-6);
-  if (!(p > 0.0) || !(hash_uniform(config_.seed, stream, index, 3 * draw) < p)) return out;
+  if (!(p > 0.0) || !(hash_uniform(config_.seed, stream, index, 4 * draw) < p)) return out;
   out.hit = true;
-  out.t_us = t0_us + (t1_us - t0_us) * hash_uniform(config_.seed, stream, index, 3 * draw + 1);
-  const double pick = hash_uniform(config_.seed, stream, index, 3 * draw + 2);
+  out.t_us = t0_us + (t1_us - t0_us) * hash_uniform(config_.seed, stream, index, 4 * draw + 1);
+  out.latency_bits = hash64(config_.seed, stream, index, 4 * draw + 3);
+  const double pick = hash_uniform(config_.seed, stream, index, 4 * draw + 2);
   const double q = pick * rate;
   out.kind = EventKind::kHot;
   out.on = pick < 0.5;
@@ -108,7 +113,7 @@ void step_with_trial(const PixelModel& model, PixelState& s, std::uint32_t index
   }
   const double in = i0 + (i1 - i0) * (trial.t_us - t0) / (t1 - t0);
   model.step(s, index, trial.t_us, i0, in, out);
-  if (!model.noise(s, index, trial.kind, trial.on, false, out)) ++noise_blind;
+  if (!model.noise(s, index, trial.kind, trial.on, false, trial.latency_bits, out)) ++noise_blind;
   model.step(s, index, t1, in, i1, out);
 }
 
@@ -141,8 +146,8 @@ NoiseField::Draw NoiseField::draw(SplitMix64& rng) const noexcept {
   const double u = rng.uniform();
   const double pol = rng.uniform();
   int kind = pick_kind < kind_hz_[0] ? 0 : (pick_kind < kind_hz_[0] + kind_hz_[1] ? 1 : 2);
-  while (tables_[kind].empty()) kind = (kind + 2) % 3;  // rounding at a boundary
-  const std::size_t n = tables_[kind].size();
+  while (kind_hz_[kind] <= 0.0) kind = (kind + 2) % 3;  // rounding at a boundary
+  const std::size_t n = kind == 2 ? hot_pixels_.size() : tables_[kind].size();
   const double x = u * static_cast<double>(n);
   const std::size_t column = std::min(static_cast<std::size_t>(x), n - 1);
   d.index = static_cast<std::uint32_t>(column);
@@ -156,19 +161,21 @@ NoiseField::Draw NoiseField::draw(SplitMix64& rng) const noexcept {
   } else {
     d.kind = EventKind::kHot;
     d.on = pol < 0.5;
+    d.index = hot_pixels_[column];
   }
   return d;
 }
 
 void NoiseField::prefetch(const Draw& d) const noexcept {
 #if defined(__GNUC__) || defined(__clang__)
-  __builtin_prefetch(&tables_[static_cast<int>(d.kind) - 1][d.index]);
+  if (d.kind != EventKind::kHot) __builtin_prefetch(&tables_[static_cast<int>(d.kind) - 1][d.index]);
 #else
   (void)d;
 #endif
 }
 
 void NoiseField::resolve(Draw& d) const noexcept {
+  if (d.kind == EventKind::kHot) return;  // draw() picked it
   const AliasCell& c = tables_[static_cast<int>(d.kind) - 1][d.index];
   if (!(d.fraction < static_cast<double>(c.prob))) d.index = c.alias;
 }

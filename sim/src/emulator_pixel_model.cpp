@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <new>
 #include <numbers>
 
@@ -125,6 +126,33 @@ void* allocate_pixel_array(std::size_t bytes) {
 
 void free_pixel_array(void* p, std::size_t bytes) noexcept { ::operator delete(p, pixel_array_alignment(bytes)); }
 
+void* allocate_lazy_zeroed(std::size_t bytes) {
+  if (bytes == 0) return nullptr;
+#if defined(__linux__)
+  void* p = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) throw std::bad_alloc();
+#if defined(MADV_NOHUGEPAGE)
+  // A huge page would commit 2 MiB at the first write anywhere in it (THP "always" mode).
+  (void)::madvise(p, bytes, MADV_NOHUGEPAGE);
+#endif
+  return p;
+#else
+  void* p = ::operator new(bytes, std::align_val_t{64});
+  std::memset(p, 0, bytes);
+  return p;
+#endif
+}
+
+void free_lazy_zeroed(void* p, std::size_t bytes) noexcept {
+  if (p == nullptr) return;
+#if defined(__linux__)
+  (void)::munmap(p, bytes);
+#else
+  ::operator delete(p, std::align_val_t{64});
+  (void)bytes;
+#endif
+}
+
 PixelModel::PixelModel(const EmulatorConfig& config, Geometry geometry)
     : pixel_(config.pixel),
       geometry_(geometry),
@@ -212,23 +240,25 @@ void PixelModel::init(PixelState& s, std::uint32_t index, double bg_lux, double 
   s.t = t_us;
 }
 
-void PixelModel::emit(PixelState& s, std::uint32_t index, double t_cross, bool on, EventKind kind,
-                      RawEventBuffer& out) const {
+double PixelModel::latency_us(std::uint64_t bits) const noexcept {
   double latency = pixel_.latency_us;
-  if (pixel_.jitter_us > 0.0) {
-    latency += pixel_.jitter_us * table_normal(hash64(pixel_.seed, kStreamLatency, index, s.events));
-  }
-  latency = std::max(latency, 0.0);
-  ++s.events;
-  const double t_stamp = t_cross + latency;
-  const double t_end = t_stamp + pixel_.refractory_us;
+  if (pixel_.jitter_us > 0.0) latency += pixel_.jitter_us * table_normal(bits);
+  return std::max(latency, 0.0);
+}
+
+void PixelModel::emit(PixelState& s, std::uint32_t index, double t_cross, double latency, bool on, EventKind kind,
+                      RawEventBuffer& out) const {
+  s.t_blind = blind_until(t_cross, latency);
   // A zero blind time leaves the comparator armed: the caller moves V_ref at once.
-  s.reset_pending = t_end > t_cross;
-  s.t_blind = s.reset_pending ? t_end : PixelState::kNoBlind;
-  const std::uint32_t row = index / geometry_.width;
-  const auto x = static_cast<std::uint16_t>(index - row * geometry_.width);
-  const auto y = static_cast<std::uint16_t>(row);
-  out.push_back(RawEvent{static_cast<TimeUs>(std::floor(t_stamp)), x, y, static_cast<std::uint8_t>(on ? 1 : 0), kind});
+  s.reset_pending = s.t_blind != PixelState::kNoBlind;
+  out.push_back(event_at(index, t_cross + latency, on, kind));
+}
+
+void PixelModel::emit_signal(PixelState& s, std::uint32_t index, double t_cross, bool on, RawEventBuffer& out) const {
+  const double latency =
+      pixel_.jitter_us > 0.0 ? latency_us(hash64(pixel_.seed, kStreamLatency, index, s.events)) : latency_us(0);
+  ++s.events;
+  emit(s, index, t_cross, latency, on, EventKind::kSignal, out);
 }
 
 void PixelModel::integrate_piece(PixelState& s, std::uint32_t index, const Piece& piece, RawEventBuffer& out) const {
@@ -309,7 +339,7 @@ void PixelModel::integrate_piece(PixelState& s, std::uint32_t index, const Piece
     }
     if (x_cross < 0.0) break;
     x_cross = std::clamp(x_cross, x, h);
-    emit(s, index, piece.t0 + x_cross, on, EventKind::kSignal, out);
+    emit_signal(s, index, piece.t0 + x_cross, on, out);
     if (!s.reset_pending) s.v_ref = on ? hi : lo;
     x = x_cross;
   }
@@ -424,7 +454,7 @@ void PixelModel::advance_free(PixelState& s, std::uint32_t index, double t_us, R
     }
     s.t = std::max(s.t, ta);
     const double level = on ? hi : lo;
-    emit(s, index, ta, on, EventKind::kSignal, out);
+    emit_signal(s, index, ta, on, out);
     if (s.reset_pending) {
       s.v_ref = free_value(s, s.t_blind);
       s.reset_pending = false;
@@ -438,9 +468,10 @@ void PixelModel::advance_free(PixelState& s, std::uint32_t index, double t_us, R
   }
 }
 
-bool PixelModel::noise(PixelState& s, std::uint32_t index, EventKind kind, bool on, bool free, RawEventBuffer& out) const {
+bool PixelModel::noise(PixelState& s, std::uint32_t index, EventKind kind, bool on, bool free,
+                       std::uint64_t latency_bits, RawEventBuffer& out) const {
   if (s.blind()) return false;
-  emit(s, index, s.t, on, kind, out);
+  emit(s, index, s.t, latency_us(latency_bits), on, kind, out);
   if (!s.reset_pending) {
     s.v_ref = s.v;  // zero blind time: the reset is immediate
   } else if (free) {

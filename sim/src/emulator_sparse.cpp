@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <new>
 #include <stdexcept>
 
 #include "evlink/core/error.hpp"
@@ -79,19 +80,104 @@ SparseEmulator::SparseEmulator(const EmulatorConfig& config, const IrradianceSou
       rng_(mix64(config_.pixel.seed ^ 0x6e6f697365ULL)),
       ramp_rate_limit_(config_.pixel.lowpass ? 2.0 * 3.14159265358979323846e-6 * config_.pixel.cutoff_max_hz
                                              : std::numeric_limits<double>::infinity()) {
-  states_.resize(background_.size());
-  drive_.resize(background_.size());
-  noise_head_.assign(background_.size(), kNone);
-  for (std::size_t i = 0; i < states_.size(); ++i) {
-    model_.init(states_[i], static_cast<std::uint32_t>(i), static_cast<double>(background_[i]), 0.0);
-  }
+  // Per-pixel state is created only where the light changes (state()): the array is reserved,
+  // not written, and costs memory only where it is used.
+  const std::size_t n = background_.size();
+  states_ = LazyPixelArray<PixelState>(n);
+  drive_ = LazyPixelArray<DriveState>(n);
+  stored_ = PixelBits(n);
+  special_ = PixelBits(n);
+  noisy_ = PixelBits(n);
   const double rate_per_us = noise_.total_rate_hz() * 1e-6;
   next_noise_us_ = rate_per_us > 0.0 ? rng_.exponential() / rate_per_us : std::numeric_limits<double>::infinity();
 }
 
-const PixelState& SparseEmulator::pixel(std::uint16_t x, std::uint16_t y) const {
+PixelState SparseEmulator::pixel(std::uint16_t x, std::uint16_t y) const {
   if (!geometry_.contains(x, y)) throw std::out_of_range("SparseEmulator::pixel: outside the array");
-  return states_[static_cast<std::size_t>(y) * geometry_.width + x];
+  const auto index = static_cast<std::uint32_t>(static_cast<std::size_t>(y) * geometry_.width + x);
+  return stored_.test(index) ? states_[index] : virtual_state(index);
+}
+
+PixelState SparseEmulator::virtual_state(std::uint32_t index) const {
+  PixelState s;
+  model_.init(s, index, static_cast<double>(background_[index]), 0.0);
+  if (special_.test(index)) {
+    for (const Carry& c : carries_) {
+      if (c.index != index) continue;
+      // As the full path leaves it after a noise event on a free pixel: armed again at t_blind
+      // with V_ref = V(t_blind) = u_bg already set.
+      s.t = c.t;
+      s.t_blind = c.t_blind;
+      break;
+    }
+  }
+  return s;
+}
+
+void SparseEmulator::store(std::uint32_t index, const PixelState& s) {
+  if (special_.test(index)) drop_carry(index);
+  ::new (&states_[index]) PixelState(s);
+  stored_.set(index);
+  special_.set(index);
+  ++stored_pixels_;
+}
+
+PixelState& SparseEmulator::state(std::uint32_t index) {
+  if (!stored_.test(index)) store(index, virtual_state(index));
+  return states_[index];
+}
+
+void SparseEmulator::add_carry(std::uint32_t index, double t, double t_blind) {
+  carries_.push_back(Carry{index, t, t_blind});
+  special_.set(index);
+}
+
+void SparseEmulator::drop_carry(std::uint32_t index) {
+  for (std::size_t i = 0; i < carries_.size(); ++i) {
+    if (carries_[i].index != index) continue;
+    carries_[i] = carries_.back();
+    carries_.pop_back();
+    special_.reset(index);
+    return;
+  }
+}
+
+void SparseEmulator::expire_carries(double w0) {
+  // A carried pixel armed again by w0 is exactly an untouched one from then on.
+  for (std::size_t i = 0; i < carries_.size();) {
+    if (carries_[i].t_blind <= w0) {
+      special_.reset(carries_[i].index);
+      carries_[i] = carries_.back();
+      carries_.pop_back();
+    } else {
+      ++i;
+    }
+  }
+}
+
+std::uint32_t SparseEmulator::first_noise(std::uint32_t index) const noexcept {
+  if (!noisy_.test(index)) return kNone;
+  for (std::uint32_t h = (index * 0x9E3779B1U) & noise_mask_;; h = (h + 1) & noise_mask_) {
+    if (noise_slots_[h].index == index) return noise_slots_[h].head;
+  }
+}
+
+std::uint32_t& SparseEmulator::noise_head(std::uint32_t index) {
+  std::uint32_t h = (index * 0x9E3779B1U) & noise_mask_;
+  while (noise_slots_[h].index != index && noise_slots_[h].index != kNone) h = (h + 1) & noise_mask_;
+  if (noise_slots_[h].index == kNone) {
+    noise_slots_[h] = NoiseSlot{index, kNone};
+    noisy_.set(index);
+  }
+  return noise_slots_[h].head;
+}
+
+void SparseEmulator::reset_noise_index(std::size_t events) {
+  // At most half full, so that probes stay short; the table is small (8 B per slot).
+  std::size_t size = 16;
+  while (size < 2 * events) size *= 2;
+  noise_slots_.assign(size, NoiseSlot{kNone, kNone});
+  noise_mask_ = static_cast<std::uint32_t>(size - 1);
 }
 
 std::uint32_t SparseEmulator::next_serial(std::uint32_t& counter) { return ++counter; }
@@ -101,6 +187,7 @@ void SparseEmulator::renumber_if_needed() {
   // simulated time), forget every serial stored in the pixels. Done between windows only.
   if (window_serial_ < kSerialLimit && grid_serial_ < kSerialLimit) return;
   for (DriveState& d : drive_) {
+    if (d.cache_serial == 0 && d.drive_window == 0) continue;  // leave untouched pages uncommitted
     d.cache_serial = 0;
     d.drive_window = 0;
   }
@@ -134,6 +221,7 @@ void SparseEmulator::run_window(TimeUs w0_us, TimeUs w1_us, const EventSink& sin
     wheel_[static_cast<std::size_t>(std::max(w, window_index_) % kWheelSize)].push_back(e);
   }
 
+  expire_carries(w0);
   build_grid(w0, w1);
   draw_noise(w1);
   driven_.clear();
@@ -155,28 +243,73 @@ void SparseEmulator::run_window(TimeUs w0_us, TimeUs w1_us, const EventSink& sin
     }
   }
 
-  apply_free_noise();
+  apply_free_noise(w1);
   run_due(w1);
-  for (const NoiseEvent& n : noise_events_) noise_head_[n.index] = kNone;
+  for (const NoiseEvent& n : noise_events_) noisy_.reset(n.index);
   output_.flush(w0_us, w1_us, sink, stats_);
 }
 
-void SparseEmulator::apply_free_noise() {
-  // Noise on pixels that are free at that instant: random pixels, so each costs a line fill of
-  // its state; they are prefetched a fixed distance ahead, which overlaps those misses without
-  // evicting the lines before their use (as prefetching the whole window at once could).
+void SparseEmulator::apply_free_noise(double w1) {
+  // Noise on pixels that are free at that instant. Most are untouched (no state to read); the
+  // stored states among them are random pixels, each a line fill, prefetched a fixed distance
+  // ahead so that the misses overlap without the lines being evicted before their use.
   RawEventBuffer& out = output_.buffer();
   const std::size_t n_events = noise_events_.size();
-  for (std::size_t i = 0; i < std::min(n_events, kPrefetchAhead); ++i) prefetch_state(noise_events_[i].index);
+  auto prefetch_stored = [&](std::size_t i) {
+    if (stored_.test(noise_events_[i].index)) prefetch_state(noise_events_[i].index);
+  };
+  for (std::size_t i = 0; i < std::min(n_events, kPrefetchAhead); ++i) prefetch_stored(i);
   for (std::size_t i = 0; i < n_events; ++i) {
-    if (i + kPrefetchAhead < n_events) prefetch_state(noise_events_[i + kPrefetchAhead].index);
+    if (i + kPrefetchAhead < n_events) prefetch_stored(i + kPrefetchAhead);
     NoiseEvent& n = noise_events_[i];
     if (n.consumed) continue;
-    PixelState& s = states_[n.index];
-    model_.advance_free(s, n.index, n.t, out);
-    apply_noise(n.index, s, n, static_cast<double>(background_[n.index]), true);
-    schedule(n.index, s);
+    if (!special_.test(n.index) && !n.shared) {
+      emit_untouched_noise(n, w1);
+    } else if (!stored_.test(n.index)) {
+      apply_virtual_noise(static_cast<std::uint32_t>(i), w1);
+    } else {
+      PixelState& s = states_[n.index];
+      model_.advance_free(s, n.index, n.t, out);
+      apply_noise(n.index, s, n, static_cast<double>(background_[n.index]), true);
+      schedule(n.index, s);
+    }
   }
+}
+
+void SparseEmulator::emit_untouched_noise(NoiseEvent& n, double w1) {
+  // The pixel sits at V = V_ref = u_bg, armed, its input constant: the event goes out at once
+  // (PixelModel::noise), and the reset at the end of its blind period finds V = u_bg again, so
+  // nothing of the pixel changes except that it is blind until then. That matters only if the
+  // blind period outlasts this window (no other noise event hits the pixel in this one).
+  n.consumed = true;
+  const double latency = model_.latency_us(noise_latency_bits(n));
+  output_.buffer().push_back(model_.event_at(n.index, n.t + latency, n.on, n.kind));
+  const double t_blind = model_.blind_until(n.t, latency);
+  if (t_blind > w1) add_carry(n.index, n.t, t_blind);
+}
+
+void SparseEmulator::apply_virtual_noise(std::uint32_t first, double w1) {
+  // A pixel without stored state (untouched or carried) hit more than once in this window, or
+  // while carried: its events, all free (the pixel was not driven in this window), go through
+  // the full model on a temporary state, which is stored only if it is no longer settled on its
+  // background (noise alone leaves it settled: V_ref is reset to V(t_blind) = u_bg).
+  const std::uint32_t index = noise_events_[first].index;
+  PixelState s = virtual_state(index);
+  RawEventBuffer& out = output_.buffer();
+  const auto bg = static_cast<double>(background_[index]);
+  for (std::uint32_t i = first; i != kNone; i = noise_events_[i].next) {
+    NoiseEvent& n = noise_events_[i];
+    if (n.consumed) continue;
+    model_.advance_free(s, index, n.t, out);
+    apply_noise(index, s, n, bg, true);
+  }
+  if (special_.test(index)) drop_carry(index);
+  if (s.v == s.u_bg && s.v_ref == s.u_bg && !s.reset_pending) {
+    if (s.t_blind > w1) add_carry(index, s.t, s.t_blind);
+    return;
+  }
+  store(index, s);
+  schedule(index, states_[index]);
 }
 
 void SparseEmulator::run_due(double w1) {
@@ -390,7 +523,7 @@ void SparseEmulator::draw_noise(double w1) {
   while (next_noise_us_ < w1) {
     draws_.push_back(noise_.draw(rng_));
     noise_events_.push_back(NoiseEvent{next_noise_us_, 0, kNone, noise_serial_++, draws_.back().kind,
-                                       draws_.back().on, false});
+                                       draws_.back().on, false, false});
     next_noise_us_ += rng_.exponential() / rate_per_us;
   }
   // Random look-ups into the alias tables and the list heads: prefetched a fixed distance
@@ -401,13 +534,18 @@ void SparseEmulator::draw_noise(double w1) {
     if (i + kPrefetchAhead < n_draws) noise_.prefetch(draws_[i + kPrefetchAhead]);
     noise_.resolve(draws_[i]);
     noise_events_[i].index = draws_[i].index;
-    prefetch(&noise_head_[draws_[i].index]);
   }
-  // Per-pixel lists in time order (built back to front); the heads are reset after the window.
+  // Per-pixel lists in time order (built back to front); the flags are reset after the window.
+  reset_noise_index(noise_events_.size());
   for (std::size_t i = noise_events_.size(); i-- > 0;) {
     NoiseEvent& n = noise_events_[i];
-    n.next = noise_head_[n.index];
-    noise_head_[n.index] = static_cast<std::uint32_t>(i);
+    std::uint32_t& head = noise_head(n.index);
+    n.next = head;
+    if (head != kNone) {
+      n.shared = true;
+      noise_events_[head].shared = true;
+    }
+    head = static_cast<std::uint32_t>(i);
   }
 }
 
@@ -425,7 +563,7 @@ void SparseEmulator::apply_noise(std::uint32_t index, PixelState& s, NoiseEvent&
       return;
     }
   }
-  if (!model_.noise(s, index, n.kind, n.on, free, output_.buffer())) ++stats_.noise_blind;
+  if (!model_.noise(s, index, n.kind, n.on, free, noise_latency_bits(n), output_.buffer())) ++stats_.noise_blind;
 }
 
 void SparseEmulator::schedule(std::uint32_t index, PixelState& s) {
@@ -509,7 +647,7 @@ void SparseEmulator::drive_steps() {
           d.cache_serial = grid_[g + 1].serial;
           d.i_cache = static_cast<float>(ib);
           if (ia == bg && ib == bg) continue;  // unlit on this step: stays free (u_cache not kept)
-          PixelState& s = states_[index];
+          PixelState& s = state(index);
           // A cached start that is not the background was the end of a lit step, whose u_cache
           // was kept.
           const double ua = (ia == bg) ? s.u_bg : cached ? d.u_cache : model_.log_intensity(ia);

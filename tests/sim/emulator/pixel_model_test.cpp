@@ -300,11 +300,11 @@ TEST(PixelModel, NoiseOnABlindPixelIsLost) {
   PixelState s;
   m.init(s, 1, 20.0, 0.0);
   std::vector<RawEvent> out;
-  EXPECT_TRUE(m.noise(s, 1, EventKind::kShot, true, true, out));
+  EXPECT_TRUE(m.noise(s, 1, EventKind::kShot, true, true, 0, out));
   m.advance_free(s, 1, 30.0, out);
-  EXPECT_FALSE(m.noise(s, 1, EventKind::kLeak, true, true, out));
+  EXPECT_FALSE(m.noise(s, 1, EventKind::kLeak, true, true, 0, out));
   m.advance_free(s, 1, 60.0, out);
-  EXPECT_TRUE(m.noise(s, 1, EventKind::kLeak, true, true, out));
+  EXPECT_TRUE(m.noise(s, 1, EventKind::kLeak, true, true, 0, out));
   ASSERT_EQ(out.size(), 2U);
   EXPECT_EQ(out[0].kind, EventKind::kShot);
   EXPECT_EQ(out[1].t, 60);

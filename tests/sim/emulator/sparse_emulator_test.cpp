@@ -156,6 +156,74 @@ TEST(SparseEmulator, NoiseRatesMatchTheConfiguredOnesWithin3Sigma) {
   }
 }
 
+TEST(SparseEmulator, NoiseDeadTimeOutlastingWindowsGivesTheRenewalRate) {
+  // GIVEN a dark array where every pixel fires shot noise at r = 2 kHz and an accepted event
+  // leaves it blind for τ = latency + refractory = 320 µs (no jitter): a third of the blind
+  // periods run past the end of the 1 ms window, which no stored pixel state records
+  SyntheticSource src(Geometry{40, 20}, 0.0);
+  EmulatorConfig cfg = EmulatorConfig::evk4();
+  cfg.pixel.leak_rate_hz = 0.0;
+  cfg.pixel.hot_pixel_fraction = 0.0;
+  cfg.pixel.shot_rate_dark_hz = 2000.0;
+  cfg.pixel.shot_rate_bright_hz = 2000.0;
+  cfg.pixel.shot_spread_decades = 0.0;
+  cfg.pixel.latency_us = 20.0;
+  cfg.pixel.jitter_us = 0.0;
+  cfg.pixel.refractory_us = 300.0;
+  SparseEmulator emu(cfg, src);
+  const double seconds = 0.25;
+  const Collected c = testing::run(emu, static_cast<TimeUs>(seconds * 1e6));
+  // THEN the delivered rate per pixel is that of a Poisson process with dead time, r / (1 + r τ)
+  const double r = 2000.0;
+  const double tau = 320e-6;
+  const double expect = 800.0 * seconds * r / (1.0 + r * tau);
+  EXPECT_NEAR(static_cast<double>(c.events.size()), expect, 3.0 * std::sqrt(expect));
+  // (every draw is either delivered or lost on a blind pixel)
+  const double drawn = static_cast<double>(c.events.size() + emu.stats().noise_blind);
+  EXPECT_NEAR(drawn, 800.0 * seconds * r, 3.0 * std::sqrt(800.0 * seconds * r));
+  // AND no pixel fires again before its blind period is over, across window ends too
+  std::size_t across = 0;
+  for (const auto& [index, evs] : testing::by_pixel(c.events, 40)) {
+    for (std::size_t i = 1; i < evs.size(); ++i) {
+      ASSERT_GE(evs[i].t - evs[i - 1].t, 319) << "pixel " << index;
+      across += (evs[i].t / 1000 != evs[i - 1].t / 1000) ? 1U : 0U;
+    }
+  }
+  EXPECT_GT(across, 10000U);
+  // AND noise alone gives no pixel a stored state
+  EXPECT_EQ(emu.stored_pixels(), 0U);
+  const PixelState p = emu.pixel(3, 4);
+  EXPECT_EQ(p.v, p.u_bg);
+  EXPECT_EQ(p.v_ref, p.u_bg);
+}
+
+TEST(SparseEmulator, OnlyPixelsTheLightChangesGetAStoredState) {
+  // GIVEN a noisy array with an LED crossing part of it
+  const Geometry g{96, 40};
+  const SyntheticSource src = moving_blinking_scene(g, 30.0);
+  EmulatorConfig cfg = EmulatorConfig::evk4();
+  cfg.pixel.shot_rate_dark_hz = 300.0;
+  SparseEmulator emu(cfg, src);
+  const Collected c = testing::run(emu, 10'000);
+  // THEN stored states are a band around the LED's path (x from 10 to 50 px, σ = 1.8 px), and
+  // the noise elsewhere left none
+  ASSERT_GT(emu.stored_pixels(), 100U);
+  EXPECT_LE(emu.stored_pixels(), 16U * 70U);
+  std::size_t moved = 0;
+  for (std::uint16_t y = 0; y < g.height; ++y) {
+    for (std::uint16_t x = 0; x < g.width; ++x) {
+      const PixelState p = emu.pixel(x, y);
+      if (p.v == p.u_bg && p.v_ref == p.u_bg) continue;
+      ++moved;
+      EXPECT_TRUE(std::abs(y - 0.45 * g.height) < 8.0 && x < 70) << x << "," << y;
+    }
+  }
+  EXPECT_GT(moved, 100U);
+  std::size_t noise = 0;
+  for (EventKind k : c.kinds) noise += k != EventKind::kSignal ? 1U : 0U;
+  EXPECT_GT(noise, 300U);  // ≈ 9.7 Hz × 3840 px × 10 ms
+}
+
 TEST(SparseEmulator, LedEdgeOfContrastCGivesCOverThetaEventsPerCoveredPixel) {
   // GIVEN a static LED switched on once at t = 1 ms, ideal low-pass pixel (no blind time)
   SyntheticSource src(Geometry{40, 40}, 50.0);

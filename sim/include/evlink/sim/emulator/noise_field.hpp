@@ -11,7 +11,7 @@
 // The superposition over the array is a Poisson process of rate R = Σ_k r_k(B_k): the sparse
 // emulator draws its next arrival with rate R, the kind with probability R_kind / R, and the pixel
 // it hits by Walker/Vose alias sampling of that kind's per-pixel rates (O(1) per noise event,
-// whatever the array size). On pixels lit by a transmitter (I > B) shot noise is thinned by
+// whatever the array size; hot pixels, which share one rate, by a uniform pick among them). On pixels lit by a transmitter (I > B) shot noise is thinned by
 // r_S(I)/r_S(B) ≤ 1. Every noise event then goes through the pixel (refractory, reset).
 #pragma once
 
@@ -51,12 +51,14 @@ class NoiseField {
   /// irradiance `lux`, as the frame-based emulators (dense reference, video, key frames) draw
   /// noise (v2e): a hit with probability min(1, r(lux)·Δt), at a uniform instant inside the
   /// interval, of a kind chosen in proportion to the three rates (ON for leak, ON with
-  /// shot_on_fraction for shot, either for hot). Random numbers: (seed, stream, index, 3·draw + 0..2).
+  /// shot_on_fraction for shot, either for hot). Random numbers: (seed, stream, index, 4·draw + 0..3),
+  /// the last one keying the event's latency.
   struct FrameTrial {
     bool hit = false;
     double t_us = 0.0;
     EventKind kind = EventKind::kLeak;
     bool on = true;
+    std::uint64_t latency_bits = 0;
   };
   [[nodiscard]] FrameTrial frame_trial(std::uint32_t index, double lux, double t0_us, double t1_us,
                                        std::uint64_t stream, std::uint64_t draw) const noexcept;
@@ -96,7 +98,8 @@ class NoiseField {
   std::span<const float> background_;
   double total_hz_ = 0.0;
   double kind_hz_[3] = {0.0, 0.0, 0.0};  // leak, shot, hot
-  PixelArray<AliasCell> tables_[3];
+  PixelArray<AliasCell> tables_[2];  // leak, shot
+  std::vector<std::uint32_t> hot_pixels_;
   std::vector<double> leak_hz_, shot_scale_, hot_hz_;  // tabulate_rates(); empty otherwise
 };
 

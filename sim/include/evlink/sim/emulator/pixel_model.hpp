@@ -11,7 +11,9 @@
 //       θ_on,k ~ N(θ_on, σ_θ), θ_off,k ~ N(θ_off, σ_θ), clamped ≥ θ_min, frozen per pixel (v2e _init).
 //   (4) readout latency               t_stamp = t_cross + ℓ,  ℓ = max(0, L + J·n), n ~ N(0, 1)
 //       (IEBCS: latency + Gaussian jitter); the stamp is floor(t_stamp) in integer µs. n is drawn
-//       by a 4096-point inverse-CDF table (piecewise linear; the tails are cut at ±3.66 σ).
+//       by a 4096-point inverse-CDF table (piecewise linear; the tails are cut at ±3.66 σ), from
+//       (seed, pixel, ordinal of the pixel's signal event) for signal events and from the noise
+//       draw itself for noise events (so that a noise event on an untouched pixel needs no state).
 //   (5) refractory, reset at its end  the comparator is blind from t_cross until
 //       t_reset = t_stamp + t_refr; then V_ref := V(t_reset)
 //       (IEBCS dvs_sensor.py l.323-334; the open remark in v2e emulator.py l.830-850). Events of the
@@ -32,6 +34,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "evlink/core/event.hpp"
@@ -64,7 +68,7 @@ struct alignas(64) PixelState {
   float k_bg = 0.0F;       ///< low-pass rate k at the background (1/µs)
   float theta_on = 0.0F;   ///< this pixel's ON threshold (log units)
   float theta_off = 0.0F;  ///< this pixel's OFF threshold (log units)
-  std::uint32_t events = 0;        ///< events emitted so far (keys the latency draw)
+  std::uint32_t events = 0;        ///< signal events emitted so far (keys their latency draw)
   std::uint32_t generation = 0;    ///< bumps whenever a scheduled free action becomes stale
   /// True while V_ref must still be set to V(t_blind). A free pixel's future is known, so its
   /// reset is computed at once (reset_pending = false while t < t_blind); a pixel that gets
@@ -101,6 +105,60 @@ static_assert(alignof(std::max_align_t) <= 64);
 template <class T>
 using PixelArray = std::vector<T, PixelArrayAllocator<T>>;
 
+/// Zero-filled, 64-byte aligned memory whose pages the system commits only when first written
+/// (an anonymous mapping on Linux, without transparent huge pages so that the unit of commitment
+/// stays 4 KiB; a zeroed allocation elsewhere). For per-pixel arrays of which a run touches only
+/// the part under the transmitters' paths.
+[[nodiscard]] void* allocate_lazy_zeroed(std::size_t bytes);
+void free_lazy_zeroed(void* p, std::size_t bytes) noexcept;
+
+/// A fixed-size per-pixel array in lazily committed zeroed memory (see allocate_lazy_zeroed): an
+/// element never written costs no memory. T must be an implicit-lifetime type for which zero
+/// bytes are a valid value, or whose untouched elements are never read.
+template <class T>
+class LazyPixelArray {
+  static_assert(std::is_trivially_copyable_v<T> && std::is_trivially_destructible_v<T>);
+  static_assert(alignof(T) <= 64);
+
+ public:
+  LazyPixelArray() = default;
+  explicit LazyPixelArray(std::size_t n)
+      : data_(static_cast<T*>(allocate_lazy_zeroed(n * sizeof(T)))), size_(n) {}
+  ~LazyPixelArray() { free_lazy_zeroed(data_, size_ * sizeof(T)); }
+  LazyPixelArray(const LazyPixelArray&) = delete;
+  LazyPixelArray& operator=(const LazyPixelArray&) = delete;
+  LazyPixelArray(LazyPixelArray&& o) noexcept : data_(o.data_), size_(o.size_) {
+    o.data_ = nullptr;
+    o.size_ = 0;
+  }
+  LazyPixelArray& operator=(LazyPixelArray&& o) noexcept {
+    std::swap(data_, o.data_);
+    std::swap(size_, o.size_);
+    return *this;
+  }
+  [[nodiscard]] T& operator[](std::size_t i) noexcept { return data_[i]; }
+  [[nodiscard]] const T& operator[](std::size_t i) const noexcept { return data_[i]; }
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+  [[nodiscard]] T* begin() noexcept { return data_; }
+  [[nodiscard]] T* end() noexcept { return data_ + size_; }
+
+ private:
+  T* data_ = nullptr;
+  std::size_t size_ = 0;
+};
+
+/// One bit per pixel.
+class PixelBits {
+ public:
+  explicit PixelBits(std::size_t n = 0) : words_((n + 63) / 64, 0) {}
+  [[nodiscard]] bool test(std::uint32_t i) const noexcept { return ((words_[i >> 6] >> (i & 63U)) & 1U) != 0; }
+  void set(std::uint32_t i) noexcept { words_[i >> 6] |= std::uint64_t{1} << (i & 63U); }
+  void reset(std::uint32_t i) noexcept { words_[i >> 6] &= ~(std::uint64_t{1} << (i & 63U)); }
+
+ private:
+  std::vector<std::uint64_t> words_;
+};
+
 /// Collects emitted events (a reusable buffer; no allocation once warmed up).
 using RawEventBuffer = std::vector<RawEvent>;
 
@@ -111,7 +169,8 @@ class PixelModel {
   /// Counter-based random streams (see random.hpp).
   enum Stream : std::uint64_t {
     kStreamThetaOn = 1, kStreamThetaOff = 2, kStreamLeak = 3, kStreamShot = 4, kStreamHot = 5,
-    kStreamLatency = 6, kStreamThinning = 7, kStreamDenseNoise = 8, kStreamKeyframeNoise = 9
+    kStreamLatency = 6, kStreamThinning = 7, kStreamDenseNoise = 8, kStreamKeyframeNoise = 9,
+    kStreamNoiseLatency = 10
   };
 
   PixelModel(const EmulatorConfig& config, Geometry geometry);
@@ -154,15 +213,35 @@ class PixelModel {
 
   /// A noise event of the given kind hits the pixel at s.t. Returns false (and emits nothing)
   /// when the pixel is blind. `free`: the pixel's input stays at its background until the end of
-  /// the blind period (lets the reset be computed at once).
-  bool noise(PixelState& s, std::uint32_t index, EventKind kind, bool on, bool free, RawEventBuffer& out) const;
+  /// the blind period (lets the reset be computed at once). latency_bits: the 64 random bits of
+  /// this event's latency draw (see latency_us()).
+  bool noise(PixelState& s, std::uint32_t index, EventKind kind, bool on, bool free, std::uint64_t latency_bits,
+             RawEventBuffer& out) const;
+
+  /// ℓ = max(0, L + J·n) of equation (4), n the normal quantile of 64 random bits (µs).
+  [[nodiscard]] double latency_us(std::uint64_t bits) const noexcept;
+  /// End of the blind period of an event crossed at t_cross with latency ℓ: t_cross + ℓ + t_refr,
+  /// or PixelState::kNoBlind when that is not after t_cross (zero blind time) (µs).
+  [[nodiscard]] double blind_until(double t_cross, double latency) const noexcept {
+    const double t_end = t_cross + latency + pixel_.refractory_us;
+    return t_end > t_cross ? t_end : PixelState::kNoBlind;
+  }
+  /// The event of pixel `index` stamped floor(t_stamp).
+  [[nodiscard]] RawEvent event_at(std::uint32_t index, double t_stamp, bool on, EventKind kind) const noexcept {
+    const std::uint32_t row = index / geometry_.width;
+    return RawEvent{static_cast<TimeUs>(std::floor(t_stamp)), static_cast<std::uint16_t>(index - row * geometry_.width),
+                    static_cast<std::uint16_t>(row), static_cast<std::uint8_t>(on ? 1 : 0), kind};
+  }
 
  private:
   struct Piece {
     double t0, t1, u0, u1, k;
   };
   void integrate_piece(PixelState& s, std::uint32_t index, const Piece& piece, RawEventBuffer& out) const;
-  void emit(PixelState& s, std::uint32_t index, double t_cross, bool on, EventKind kind, RawEventBuffer& out) const;
+  void emit(PixelState& s, std::uint32_t index, double t_cross, double latency, bool on, EventKind kind,
+            RawEventBuffer& out) const;
+  /// Emits a signal event (latency keyed by the pixel's signal ordinal).
+  void emit_signal(PixelState& s, std::uint32_t index, double t_cross, bool on, RawEventBuffer& out) const;
   /// V(t) of a free pixel (constant input u_bg) from its state at s.t.
   [[nodiscard]] double free_value(const PixelState& s, double t) const noexcept;
 

@@ -12,7 +12,10 @@
 //     crossing). A pixel that was free before is first brought to the step start in closed form.
 //  3. Noise. The array-wide Poisson noise of rate R = Σ r_k is drawn by next-arrival time, the pixel
 //     by alias sampling (NoiseField); an event on a driven pixel is applied inside its integration,
-//     one on a free pixel after bringing the pixel to that instant.
+//     one on a free pixel after bringing the pixel to that instant. A pixel the light has never
+//     changed sits at V = V_ref = u_bg and has no stored state ("untouched"): a noise event there
+//     goes out at once, and its only trace is the blind period, kept in a short list ("carries")
+//     when it outlasts the window. Noise alone never gives an untouched pixel a state.
 //  4. Free pixels. A pixel not driven has a constant input u_bg, so its future is closed form: the
 //     time of its next action (end of blind period, or threshold crossing while V relaxes) goes into
 //     a timing wheel of one bucket per window (a heap beyond its horizon); settled pixels have no
@@ -20,8 +23,9 @@
 //  5. Output. Events (stamped t_cross + latency, floor to µs) are counting-sorted per window,
 //     thinned by the optional ERC and passed to the sink. Events stamped past the window wait for
 //     the next one.
-// Memory: per-pixel state (64 + 24 + 4 B/px, 81 MB at 1280×720), the alias tables, one window of events
-// and the wheel of unsettled pixels; nothing grows with the run length.
+// Memory: per-pixel state (64 + 24 B/px) only where the light has changed (lazily committed pages;
+// 4 KiB = 64 pixels of state), 1 + 1 + 1 bit/px of flags, the background and the alias tables,
+// one window of events and the wheel of unsettled pixels; nothing grows with the run length.
 // Determinism: per-pixel parameters and latency draws are hashed from (seed, pixel, ordinal); the
 // noise arrivals use a seeded sequential generator; processing order is fixed. Same seed → same
 // events, whatever the window length the caller's generate() calls add up to.
@@ -62,8 +66,11 @@ class SparseEmulator final : public EventEmulator {
   [[nodiscard]] const PixelModel& model() const noexcept { return model_; }
   [[nodiscard]] const NoiseField& noise() const noexcept { return noise_; }
   [[nodiscard]] const EmulatorConfig& config() const noexcept override { return config_; }
-  /// State of pixel (x, y) as last updated (free pixels are updated lazily).
-  [[nodiscard]] const PixelState& pixel(std::uint16_t x, std::uint16_t y) const;
+  /// State of pixel (x, y) as last updated (free pixels are updated lazily; an untouched pixel
+  /// reads as settled on its background at t = 0, or at its last noise event while blind).
+  [[nodiscard]] PixelState pixel(std::uint16_t x, std::uint16_t y) const;
+  /// Pixels that have a stored state (those the light has changed): the memory in use.
+  [[nodiscard]] std::size_t stored_pixels() const noexcept { return stored_pixels_; }
 
  private:
   struct GridPoint {
@@ -79,6 +86,17 @@ class SparseEmulator final : public EventEmulator {
     EventKind kind;
     bool on;
     bool consumed;
+    bool shared;  // another noise event hits the same pixel in this window
+  };
+  /// An untouched pixel made blind by a noise event at t until t_blind, past a window's end.
+  struct Carry {
+    std::uint32_t index;
+    double t;
+    double t_blind;
+  };
+  struct NoiseSlot {
+    std::uint32_t index;
+    std::uint32_t head;
   };
   /// A transmitter sample with its footprint constants precomputed (one exp per pixel).
   struct Prepared {
@@ -124,7 +142,9 @@ class SparseEmulator final : public EventEmulator {
   void draw_noise(double w1);
   void drive_steps();
   void catch_up(std::uint32_t index, PixelState& s, double t);
-  void apply_free_noise();
+  void apply_free_noise(double w1);
+  void emit_untouched_noise(NoiseEvent& n, double w1);
+  void apply_virtual_noise(std::uint32_t first, double w1);
   void run_due(double w1);
   void drive(std::uint32_t index, PixelState& s, double ta, double tb, double ia, double ib, double ua, double ub);
   void apply_noise(std::uint32_t index, PixelState& s, NoiseEvent& n, double lux, bool free);
@@ -132,7 +152,21 @@ class SparseEmulator final : public EventEmulator {
   [[nodiscard]] double irradiance(std::uint32_t index, int x, int y, const Prepared* samples) const;
   static Prepared prepare(const TransmitterSample& s) noexcept;
   void tabulate(Prepared& p);
-  [[nodiscard]] std::uint32_t first_noise(std::uint32_t index) const noexcept { return noise_head_[index]; }
+  /// First noise event of the pixel in this window, or none.
+  [[nodiscard]] std::uint32_t first_noise(std::uint32_t index) const noexcept;
+  std::uint32_t& noise_head(std::uint32_t index);
+  void reset_noise_index(std::size_t events);
+  /// The pixel's stored state, created from virtual_state() at the first call.
+  PixelState& state(std::uint32_t index);
+  /// The state of a pixel without a stored one: settled on its background, blind if carried.
+  [[nodiscard]] PixelState virtual_state(std::uint32_t index) const;
+  void store(std::uint32_t index, const PixelState& s);
+  void add_carry(std::uint32_t index, double t, double t_blind);
+  void drop_carry(std::uint32_t index);
+  void expire_carries(double w0);
+  [[nodiscard]] std::uint64_t noise_latency_bits(const NoiseEvent& n) const noexcept {
+    return hash64(config_.pixel.seed, PixelModel::kStreamNoiseLatency, n.serial);
+  }
   std::uint32_t next_serial(std::uint32_t& counter);
   void renumber_if_needed();
   void prefetch_state(std::uint32_t index) const noexcept;
@@ -146,9 +180,15 @@ class SparseEmulator final : public EventEmulator {
   NoiseField noise_;
   OutputStage output_;
   EmulatorStats stats_{};
-  PixelArray<PixelState> states_;   // hot: 64 B/px, one cache line each
-  PixelArray<DriveState> drive_;    // same index
-  PixelArray<std::uint32_t> noise_head_;  // first noise event of the pixel in this window, or none
+  LazyPixelArray<PixelState> states_;  // 64 B/px, one cache line each; valid where stored_
+  LazyPixelArray<DriveState> drive_;   // same index; zero = never visited
+  PixelBits stored_;                   // states_[i] holds pixel i's state
+  PixelBits special_;                  // stored or carried: not plainly untouched
+  PixelBits noisy_;                    // has a noise event in this window (then in noise_slots_)
+  std::vector<NoiseSlot> noise_slots_;  // pixel → first noise event of this window (open addressing)
+  std::uint32_t noise_mask_ = 0;
+  std::vector<Carry> carries_;
+  std::size_t stored_pixels_ = 0;
   TimeUs now_ = 0;
 
   // per-window scratch, reused
