@@ -12,6 +12,7 @@
 //                         via sim::SceneSource; /1 with the speed option max_ramp_relaxation = 0.2;
 //                         /2 without the array's background noise (the signal's share of the cost);
 //                         /3 with integration pieces by max_log_step alone (max_log_error = 0).
+//  bm_noise_only          1280×720 at 1 lux with no transmitter: the cost of the array noise alone.
 //  bm_ego_motion_keyframe scenarios/paper/ego_motion.yaml (camera panning before a textured wall)
 //                         through the KeyframeEmulator: the real-time factor of a moving background.
 // Counters: rtf = real-time factor per CPU second (simulated s per CPU s), sim_us the same in µs.
@@ -161,6 +162,15 @@ void bm_paper_disk_10k(benchmark::State& state) {
   run_chunks(state, emu, 100'000);
 }
 BENCHMARK(bm_paper_disk_10k)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
+
+// The array's background noise alone: 1280×720 at 1 lux (disk.yaml's backdrop), no transmitter;
+// evk4 gives ≈ 2.8 M shot-noise events/s there. Items per second = noise events per CPU second.
+void bm_noise_only(benchmark::State& state) {
+  const SyntheticSource src(evlink::kEvk4Geometry, 1.0);
+  SparseEmulator emu(EmulatorConfig::evk4(), src);
+  run_chunks(state, emu, 100'000);
+}
+BENCHMARK(bm_noise_only)->Unit(benchmark::kMillisecond);
 
 // Camera ego-motion: scenarios/paper/ego_motion.yaml (1280×720, 15°/s pan and 0.2 m/s drift before a
 // textured wall) through make_emulator → KeyframeEmulator; every pixel is integrated per key frame.

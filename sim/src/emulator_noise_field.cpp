@@ -140,44 +140,4 @@ double NoiseField::rate_hz(std::uint32_t index) const noexcept {
   return leak_rate_hz(index) + shot_rate_hz(index, static_cast<double>(background_[index])) + hot_rate_hz(index);
 }
 
-NoiseField::Draw NoiseField::draw(SplitMix64& rng) const noexcept {
-  Draw d;
-  const double pick_kind = rng.uniform() * total_hz_;
-  const double u = rng.uniform();
-  const double pol = rng.uniform();
-  int kind = pick_kind < kind_hz_[0] ? 0 : (pick_kind < kind_hz_[0] + kind_hz_[1] ? 1 : 2);
-  while (kind_hz_[kind] <= 0.0) kind = (kind + 2) % 3;  // rounding at a boundary
-  const std::size_t n = kind == 2 ? hot_pixels_.size() : tables_[kind].size();
-  const double x = u * static_cast<double>(n);
-  const std::size_t column = std::min(static_cast<std::size_t>(x), n - 1);
-  d.index = static_cast<std::uint32_t>(column);
-  d.fraction = x - static_cast<double>(column);
-  if (kind == 0) {
-    d.kind = EventKind::kLeak;
-    d.on = true;
-  } else if (kind == 1) {
-    d.kind = EventKind::kShot;
-    d.on = pol < config_.shot_on_fraction;
-  } else {
-    d.kind = EventKind::kHot;
-    d.on = pol < 0.5;
-    d.index = hot_pixels_[column];
-  }
-  return d;
-}
-
-void NoiseField::prefetch(const Draw& d) const noexcept {
-#if defined(__GNUC__) || defined(__clang__)
-  if (d.kind != EventKind::kHot) __builtin_prefetch(&tables_[static_cast<int>(d.kind) - 1][d.index]);
-#else
-  (void)d;
-#endif
-}
-
-void NoiseField::resolve(Draw& d) const noexcept {
-  if (d.kind == EventKind::kHot) return;  // draw() picked it
-  const AliasCell& c = tables_[static_cast<int>(d.kind) - 1][d.index];
-  if (!(d.fraction < static_cast<double>(c.prob))) d.index = c.alias;
-}
-
 }  // namespace evlink::sim::emulator

@@ -88,8 +88,6 @@ SparseEmulator::SparseEmulator(const EmulatorConfig& config, const IrradianceSou
   stored_ = PixelBits(n);
   special_ = PixelBits(n);
   noisy_ = PixelBits(n);
-  const double rate_per_us = noise_.total_rate_hz() * 1e-6;
-  next_noise_us_ = rate_per_us > 0.0 ? rng_.exponential() / rate_per_us : std::numeric_limits<double>::infinity();
 }
 
 PixelState SparseEmulator::pixel(std::uint16_t x, std::uint16_t y) const {
@@ -223,7 +221,7 @@ void SparseEmulator::run_window(TimeUs w0_us, TimeUs w1_us, const EventSink& sin
 
   expire_carries(w0);
   build_grid(w0, w1);
-  draw_noise(w1);
+  draw_noise(w0, w1);
   driven_.clear();
   drive_steps();
   // Driven pixels become free. Those still lit at the window end will almost surely be driven
@@ -265,14 +263,23 @@ void SparseEmulator::apply_free_noise(double w1) {
     if (n.consumed) continue;
     if (!special_.test(n.index) && !n.shared) {
       emit_untouched_noise(n, w1);
-    } else if (!stored_.test(n.index)) {
-      apply_virtual_noise(static_cast<std::uint32_t>(i), w1);
-    } else {
-      PixelState& s = states_[n.index];
-      model_.advance_free(s, n.index, n.t, out);
-      apply_noise(n.index, s, n, static_cast<double>(background_[n.index]), true);
-      schedule(n.index, s);
+      continue;
     }
+    // Events are in draw order, not time order: a pixel's events go in one go, from its first.
+    const std::uint32_t first = n.shared ? first_noise(n.index) : static_cast<std::uint32_t>(i);
+    if (!stored_.test(n.index)) {
+      apply_virtual_noise(first, w1);
+      continue;
+    }
+    PixelState& s = states_[n.index];
+    const auto bg = static_cast<double>(background_[n.index]);
+    for (std::uint32_t k = first; k != kNone; k = noise_events_[k].next) {
+      NoiseEvent& m = noise_events_[k];
+      if (m.consumed) continue;  // applied while the pixel was driven
+      model_.advance_free(s, m.index, m.t, out);
+      apply_noise(m.index, s, m, bg, true);
+    }
+    schedule(n.index, s);
   }
 }
 
@@ -516,36 +523,46 @@ double SparseEmulator::irradiance(std::uint32_t index, int x, int y, const Prepa
   return static_cast<double>(static_cast<float>(lux));  // float-exact, so the per-pixel cache is exact
 }
 
-void SparseEmulator::draw_noise(double w1) {
+void SparseEmulator::draw_noise(double w0, double w1) {
   noise_events_.clear();
   draws_.clear();
-  const double rate_per_us = noise_.total_rate_hz() * 1e-6;
-  while (next_noise_us_ < w1) {
+  // The superposed process on [w0, w1): its count, then that many independent uniform instants.
+  // Window boundaries are fixed multiples of window_us, so the draws do not depend on how the
+  // caller's generate() calls cut the time.
+  const std::uint64_t count = poisson(rng_, noise_.total_rate_hz() * 1e-6 * (w1 - w0));
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const double t = w0 + (w1 - w0) * rng_.uniform();
     draws_.push_back(noise_.draw(rng_));
-    noise_events_.push_back(NoiseEvent{next_noise_us_, 0, kNone, noise_serial_++, draws_.back().kind,
-                                       draws_.back().on, false, false});
-    next_noise_us_ += rng_.exponential() / rate_per_us;
+    // The alias look-ups are random: started here, while the rest is drawn, and completed below.
+    noise_.prefetch(draws_.back());
+    noise_events_.push_back(NoiseEvent{t, 0, kNone, rng_.next(), draws_.back().kind, draws_.back().on, false, false});
   }
-  // Random look-ups into the alias tables and the list heads: prefetched a fixed distance
-  // ahead, so that their memory latencies overlap.
-  const std::size_t n_draws = draws_.size();
-  for (std::size_t i = 0; i < std::min(n_draws, kPrefetchAhead); ++i) noise_.prefetch(draws_[i]);
-  for (std::size_t i = 0; i < n_draws; ++i) {
-    if (i + kPrefetchAhead < n_draws) noise_.prefetch(draws_[i + kPrefetchAhead]);
+  for (std::size_t i = 0; i < draws_.size(); ++i) {
     noise_.resolve(draws_[i]);
     noise_events_[i].index = draws_[i].index;
   }
-  // Per-pixel lists in time order (built back to front); the flags are reset after the window.
+  // Per-pixel lists in time order, by insertion: a pixel is hit twice in a window with
+  // probability r·W (≈ 0.3 % at 3 Hz), so lists are short. The flags are reset after the window.
   reset_noise_index(noise_events_.size());
-  for (std::size_t i = noise_events_.size(); i-- > 0;) {
+  for (std::size_t i = 0; i < noise_events_.size(); ++i) {
     NoiseEvent& n = noise_events_[i];
+    const auto self = static_cast<std::uint32_t>(i);
     std::uint32_t& head = noise_head(n.index);
-    n.next = head;
-    if (head != kNone) {
-      n.shared = true;
-      noise_events_[head].shared = true;
+    if (head == kNone) {
+      head = self;
+      continue;
     }
-    head = static_cast<std::uint32_t>(i);
+    n.shared = true;
+    noise_events_[head].shared = true;
+    if (n.t < noise_events_[head].t) {
+      n.next = head;
+      head = self;
+      continue;
+    }
+    std::uint32_t p = head;
+    while (noise_events_[p].next != kNone && noise_events_[noise_events_[p].next].t <= n.t) p = noise_events_[p].next;
+    n.next = noise_events_[p].next;
+    noise_events_[p].next = self;
   }
 }
 
@@ -558,7 +575,7 @@ void SparseEmulator::apply_noise(std::uint32_t index, PixelState& s, NoiseEvent&
     // Thinning: the shot rate falls with irradiance, so the lit pixel keeps r(I)/r(B) of them.
     const double r_bg = shot_rate_hz(config_.pixel, bg);
     const double keep = r_bg > 0.0 ? shot_rate_hz(config_.pixel, lux) / r_bg : 0.0;
-    if (hash_uniform(config_.pixel.seed, PixelModel::kStreamThinning, n.serial) >= keep) {
+    if (to_unit_open(mix64(n.bits ^ (PixelModel::kStreamThinning * 0x9e3779b97f4a7c15ULL))) >= keep) {
       ++stats_.shot_thinned;
       return;
     }

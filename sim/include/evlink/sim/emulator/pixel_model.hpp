@@ -171,8 +171,7 @@ class PixelModel {
   /// Counter-based random streams (see random.hpp).
   enum Stream : std::uint64_t {
     kStreamThetaOn = 1, kStreamThetaOff = 2, kStreamLeak = 3, kStreamShot = 4, kStreamHot = 5,
-    kStreamLatency = 6, kStreamThinning = 7, kStreamDenseNoise = 8, kStreamKeyframeNoise = 9,
-    kStreamNoiseLatency = 10
+    kStreamLatency = 6, kStreamThinning = 7, kStreamDenseNoise = 8, kStreamKeyframeNoise = 9
   };
 
   PixelModel(const EmulatorConfig& config, Geometry geometry);

@@ -70,4 +70,48 @@ class SplitMix64 {
   std::uint64_t state_;
 };
 
+/// ln(k!) (Stirling's series with four terms from k = 16 on, < 10⁻¹³ off; a table below).
+[[nodiscard]] inline double log_factorial(std::uint64_t k) noexcept {
+  constexpr double kTable[16] = {0.0, 0.0, 0.69314718055994531, 1.7917594692280550, 3.1780538303479458,
+                                 4.7874917427820460, 6.5792512120101010, 8.5251613610654143, 10.604602902745251,
+                                 12.801827480081469, 15.104412573075516, 17.502307845873887, 19.987214495661886,
+                                 22.552163853123421, 25.191221182738683, 27.899271383840894};
+  if (k < 16) return kTable[k];
+  const double n = static_cast<double>(k) + 1.0;  // ln Γ(n)
+  const double r = 1.0 / n;
+  const double r2 = r * r;
+  return (n - 0.5) * std::log(n) - n + 0.91893853320467274 +
+         r * (1.0 / 12.0 - r2 * (1.0 / 360.0 - r2 * (1.0 / 1260.0 - r2 / 1680.0)));
+}
+
+/// A Poisson variate of the given mean (≥ 0): by multiplying uniforms below a mean of 10, by
+/// Hörmann's transformed rejection with squeeze (PTRS; W. Hörmann, "The transformed rejection
+/// method for generating Poisson random variables", Insurance: Mathematics and Economics 12,
+/// 1993) from 10 on: O(1) whatever the mean, ≈ 1.1 uniform pairs per variate, exact.
+[[nodiscard]] inline std::uint64_t poisson(SplitMix64& rng, double mean) noexcept {
+  if (!(mean > 0.0)) return 0;
+  if (mean < 10.0) {
+    const double floor = std::exp(-mean);
+    std::uint64_t k = 0;
+    for (double p = rng.uniform(); p > floor; p *= rng.uniform()) ++k;
+    return k;
+  }
+  const double root = std::sqrt(mean);
+  const double log_mean = std::log(mean);
+  const double b = 0.931 + 2.53 * root;
+  const double a = -0.059 + 0.02483 * b;
+  const double inv_alpha = 1.1239 + 1.1328 / (b - 3.4);
+  const double v_r = 0.9277 - 3.6224 / (b - 2.0);
+  for (;;) {
+    const double u = rng.uniform() - 0.5;
+    const double v = rng.uniform();
+    const double us = 0.5 - std::abs(u);
+    const double kf = std::floor((2.0 * a / us + b) * u + mean + 0.43);
+    if (us >= 0.07 && v <= v_r) return static_cast<std::uint64_t>(kf);  // the squeeze: kf ≥ 0 there
+    if (kf < 0.0 || (us < 0.013 && v > us)) continue;
+    const auto k = static_cast<std::uint64_t>(kf);
+    if (std::log(v * inv_alpha / (a / (us * us) + b)) <= -mean + kf * log_mean - log_factorial(k)) return k;
+  }
+}
+
 }  // namespace evlink::sim::emulator

@@ -10,8 +10,9 @@
 //     its swept bounding box whose irradiance differs from the background are integrated exactly
 //     over the step (PixelModel::step: closed form + bracketed Newton for each threshold
 //     crossing). A pixel that was free before is first brought to the step start in closed form.
-//  3. Noise. The array-wide Poisson noise of rate R = Σ r_k is drawn by next-arrival time, the pixel
-//     by alias sampling (NoiseField); an event on a driven pixel is applied inside its integration,
+//  3. Noise. The array-wide Poisson noise of rate R = Σ r_k is drawn per window: N ~ Poisson(R·W)
+//     events at independent uniform instants (a Poisson process given its count), the pixel by
+//     alias sampling (NoiseField), each pixel's events linked in time order; an event on a driven pixel is applied inside its integration,
 //     one on a free pixel after bringing the pixel to that instant. A pixel the light has never
 //     changed sits at V = V_ref = u_bg and has no stored state ("untouched"): a noise event there
 //     goes out at once, and its only trace is the blind period, kept in a short list ("carries")
@@ -82,7 +83,7 @@ class SparseEmulator final : public EventEmulator {
     double t;
     std::uint32_t index;
     std::uint32_t next;  // next noise event of the same pixel in this window
-    std::uint64_t serial;
+    std::uint64_t bits;  // random bits of its latency draw (and, mixed, of its thinning)
     EventKind kind;
     bool on;
     bool consumed;
@@ -139,7 +140,7 @@ class SparseEmulator final : public EventEmulator {
 
   void run_window(TimeUs w0, TimeUs w1, const EventSink& sink);
   void build_grid(double w0, double w1);
-  void draw_noise(double w1);
+  void draw_noise(double w0, double w1);
   void drive_steps();
   void catch_up(std::uint32_t index, PixelState& s, double t);
   void apply_free_noise(double w1);
@@ -165,7 +166,7 @@ class SparseEmulator final : public EventEmulator {
   void drop_carry(std::uint32_t index);
   void expire_carries(double w0);
   [[nodiscard]] std::uint64_t noise_latency_bits(const NoiseEvent& n) const noexcept {
-    return hash64(config_.pixel.seed, PixelModel::kStreamNoiseLatency, n.serial);
+    return n.bits;
   }
   std::uint32_t next_serial(std::uint32_t& counter);
   void renumber_if_needed();
@@ -214,8 +215,6 @@ class SparseEmulator final : public EventEmulator {
 
   SplitMix64 rng_;
   double ramp_rate_limit_;  // k_max (1/µs): a ramp of duration r is a step if k_max·r ≤ max_ramp_relaxation
-  double next_noise_us_ = 0.0;
-  std::uint64_t noise_serial_ = 0;
   std::uint32_t window_serial_ = 0;
   std::uint32_t grid_serial_ = 0;
 };
