@@ -24,17 +24,13 @@ constexpr double kRootTolUs = 1e-4;  // crossing-time tolerance (0.1 ns; stamps 
 // 1 − e^{−z} for z ≥ 0. Below 0.03, where 1 − exp(−z) would lose digits, the Taylor series to
 // z⁸ in Horner form: the first omitted term is z⁹/9! < 1.8·10⁻¹⁸·z, under half an ulp, so this
 // is as accurate as expm1 (within rounding, ≤ 2 ulp) and several times cheaper; it is what the
-// dim pixels of a dark scene (k·h ≪ 1) evaluate on every step.
+// dim pixels of a dark scene (k·h ≪ 1) and the pieces of LED ramps evaluate. The coefficients
+// are products, not divisions: a chain of seven divisions cost more than the exponential.
 inline double one_minus_exp(double z) noexcept {
   if (z < 0.03) {
-    double r = 1.0 - z / 8.0;
-    r = 1.0 - z / 7.0 * r;
-    r = 1.0 - z / 6.0 * r;
-    r = 1.0 - z / 5.0 * r;
-    r = 1.0 - z / 4.0 * r;
-    r = 1.0 - z / 3.0 * r;
-    r = 1.0 - z / 2.0 * r;
-    return z * r;
+    constexpr double c2 = -1.0 / 2.0, c3 = 1.0 / 6.0, c4 = -1.0 / 24.0, c5 = 1.0 / 120.0, c6 = -1.0 / 720.0,
+                     c7 = 1.0 / 5040.0, c8 = -1.0 / 40320.0;
+    return z * (1.0 + z * (c2 + z * (c3 + z * (c4 + z * (c5 + z * (c6 + z * (c7 + z * c8)))))));
   }
   return 1.0 - std::exp(-z);
 }
@@ -51,7 +47,7 @@ struct Trajectory {
     const double e = one_minus_exp(z);
     double w;  // (z − E)/k, with a series where it would cancel
     if (z < 1e-4) {
-      w = x * z * (0.5 - z / 6.0);
+      w = x * z * (0.5 - z * (1.0 / 6.0));
     } else {
       w = (z - e) * inv_k;
     }
@@ -66,7 +62,7 @@ struct Trajectory {
   void value_slope(double x, double& v, double& d) const noexcept {
     const double z = k * x;
     const double e = one_minus_exp(z);
-    const double w = (z < 1e-4) ? x * z * (0.5 - z / 6.0) : (z - e) * inv_k;
+    const double w = (z < 1e-4) ? x * z * (0.5 - z * (1.0 / 6.0)) : (z - e) * inv_k;
     v = v0 + a * e + s * w;
     d = k * a * (1.0 - e) + s * e;
   }

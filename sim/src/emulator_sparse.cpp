@@ -472,6 +472,12 @@ SparseEmulator::Prepared SparseEmulator::prepare(const TransmitterSample& smp) n
     p.height = st.height;
     p.ix0 = static_cast<long>(fx);
     p.iy0 = static_cast<long>(fy);
+    // Pixel px reads cells ix0 + px and ix0 + px + 1: some lie on the grid iff
+    // −ix0 − 1 ≤ px ≤ width − 1 − ix0 (the grid's box, tighter than the circle of radius_px()).
+    p.x_lo = -fx - 1.0;
+    p.x_hi = static_cast<double>(st.width) - 1.0 - fx;
+    p.y_lo = -fy - 1.0;
+    p.y_hi = static_cast<double>(st.height) - 1.0 - fy;
     p.amp = smp.modulation * st.scale;
     p.w00 = (1 - tx) * (1 - ty);
     p.w10 = tx * (1 - ty);
@@ -487,6 +493,10 @@ SparseEmulator::Prepared SparseEmulator::prepare(const TransmitterSample& smp) n
     p.s = std::sin(g.angle_rad);
     p.inv_major = 1.0 / g.sigma_major_px;
     p.inv_minor = 1.0 / g.sigma_minor_px;
+    p.x_lo = p.x - p.radius;
+    p.x_hi = p.x + p.radius;
+    p.y_lo = p.y - p.radius;
+    p.y_hi = p.y + p.radius;
   }
   return p;
 }
@@ -644,12 +654,10 @@ void SparseEmulator::drive_steps() {
       const Prepared& A = at_a[j];
       const Prepared& B = at_b[j];
       if (!A.lit && !B.lit) continue;
-      const double ra = A.radius;
-      const double rb = B.radius;
-      const int x0 = std::max(0, static_cast<int>(std::ceil(std::min(A.x - ra, B.x - rb))));
-      const int x1 = std::min(width - 1, static_cast<int>(std::floor(std::max(A.x + ra, B.x + rb))));
-      const int y0 = std::max(0, static_cast<int>(std::ceil(std::min(A.y - ra, B.y - rb))));
-      const int y1 = std::min(height - 1, static_cast<int>(std::floor(std::max(A.y + ra, B.y + rb))));
+      const int x0 = std::max(0, static_cast<int>(std::ceil(std::min(A.x_lo, B.x_lo))));
+      const int x1 = std::min(width - 1, static_cast<int>(std::floor(std::max(A.x_hi, B.x_hi))));
+      const int y0 = std::max(0, static_cast<int>(std::ceil(std::min(A.y_lo, B.y_lo))));
+      const int y1 = std::min(height - 1, static_cast<int>(std::floor(std::max(A.y_hi, B.y_hi))));
       for (int y = y0; y <= y1; ++y) {
         for (int x = x0; x <= x1; ++x) {
           const auto index = static_cast<std::uint32_t>(y * width + x);

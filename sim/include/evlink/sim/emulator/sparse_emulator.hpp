@@ -103,6 +103,7 @@ class SparseEmulator final : public EventEmulator {
   struct Prepared {
     double x, y;          // centre (px)
     double radius;        // support radius (px)
+    double x_lo, x_hi, y_lo, y_hi;  // pixels outside [x_lo, x_hi] × [y_lo, y_hi] read exactly 0
     double amp, offset;   // Gaussian: m·F = amp·exp(−q²/2) − offset for q² < qc2
     double qc2;
     double c, s, inv_major, inv_minor;
