@@ -10,8 +10,7 @@
 //  bm_paper_disk_10k/0    the same through the scenario layer: scenarios/paper/disk.yaml at
 //                         10,000 px/s and 10 kbit/s (rendered footprint stencils, 2 µs ramps),
 //                         via sim::SceneSource; /1 with the speed option max_ramp_relaxation = 0.2;
-//                         /2 without the array's background noise (the signal's share of the cost);
-//                         /3 with integration pieces by max_log_step alone (max_log_error = 0).
+//                         /2 without the array's background noise (the signal's share of the cost).
 //  bm_noise_only          1280×720 at 1 lux with no transmitter: the cost of the array noise alone.
 //  bm_ego_motion_keyframe scenarios/paper/ego_motion.yaml (camera panning before a textured wall)
 //                         through the KeyframeEmulator: the real-time factor of a moving background.
@@ -156,12 +155,10 @@ void bm_paper_disk_10k(benchmark::State& state) {
   // signal events); arg 0: exact (the default config)
   if (state.range(0) == 1) cfg.max_ramp_relaxation = 0.2;
   if (state.range(0) == 2) cfg = signal_only(cfg);
-  // arg 3: pieces by max_log_step alone (max_log_error = 0), the baseline of the error-driven count
-  if (state.range(0) == 3) cfg.max_log_error = 0.0;
   SparseEmulator emu(cfg, src);
   run_chunks(state, emu, 100'000);
 }
-BENCHMARK(bm_paper_disk_10k)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(bm_paper_disk_10k)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // The array's background noise alone: 1280×720 at 1 lux (disk.yaml's backdrop), no transmitter;
 // evk4 gives ≈ 2.8 M shot-noise events/s there. Items per second = noise events per CPU second.

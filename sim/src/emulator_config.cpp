@@ -149,7 +149,6 @@ void validate(const EmulatorConfig& c) {
   positive(c.max_motion_px, "max_motion_px", "px");
   positive(c.max_log_step, "max_log_step", "log units");
   require(c.max_pieces >= 1 && c.max_pieces <= 4096, "max_pieces", "must lie in [1, 4096] (pieces per step)");
-  require(std::isfinite(c.max_log_error) && c.max_log_error >= 0.0, "max_log_error", "must be finite and ≥ 0 (log units)");
   require(std::isfinite(c.max_ramp_relaxation) && c.max_ramp_relaxation >= 0.0 && c.max_ramp_relaxation <= 1.0,
           "max_ramp_relaxation", "must lie in [0, 1] (k_max × ramp duration)");
   positive(c.keyframe_max_motion_px, "keyframe_max_motion_px", "px");

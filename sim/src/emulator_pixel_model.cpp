@@ -153,7 +153,6 @@ PixelModel::PixelModel(const EmulatorConfig& config, Geometry geometry)
     : pixel_(config.pixel),
       geometry_(geometry),
       max_log_step_(config.max_log_step),
-      max_log_error_(config.max_log_error),
       max_pieces_(config.max_pieces),
       k_slope_(kTwoPiPerUs * config.pixel.cutoff_ref_hz / config.pixel.cutoff_ref_lux),
       k_min_(kTwoPiPerUs * config.pixel.cutoff_min_hz),
@@ -360,24 +359,12 @@ void PixelModel::step_with_log(PixelState& s, std::uint32_t index, double t1, do
   const double j0 = i0 + pixel_.dark_lux;
   const double j1 = i1 + pixel_.dark_lux;
   const double du = u1 - u0;
-  const double adu = std::abs(du);
   int n = 1;
-  double k_step = -1.0;  // mean k of the whole step, once computed
-  if (adu > max_log_step_) {
-    n = static_cast<int>(std::ceil(adu / max_log_step_));
-    if (max_log_error_ > 0.0 && pixel_.lowpass) {
-      // A piece's affine u and constant k err by ≈ Δu_p²/8 and ≈ Δu_p·Δk/k, weighted by how far
-      // the pixel follows its input there (K_p = ∫k dt ≤ 1): about K·(Δu/n)²/6 over the step. A
-      // short LED ramp (K ≈ 0.01 at a few hundred lux) needs far fewer pieces than max_log_step.
-      k_step = mean_rate(j0, j1);
-      const double relax = std::min(k_step * (t1 - t0), 1.0);
-      const double n_err = std::ceil(adu * std::sqrt(relax / (6.0 * max_log_error_)));
-      n = std::min(n, std::max(static_cast<int>(n_err), 1));
-    }
-    n = std::min(max_pieces_, n);
+  if (std::abs(du) > max_log_step_) {
+    n = std::min(max_pieces_, static_cast<int>(std::ceil(std::abs(du) / max_log_step_)));
   }
   if (n == 1) {
-    integrate_piece(s, index, Piece{t0, t1, u0, u1, k_step >= 0.0 ? k_step : mean_rate(j0, j1)}, out);
+    integrate_piece(s, index, Piece{t0, t1, u0, u1, mean_rate(j0, j1)}, out);
     return;
   }
   // Nodes uniform in u (geometric in J); J is linear in t, which places them in time.

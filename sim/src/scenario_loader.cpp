@@ -507,7 +507,6 @@ emulator::EmulatorConfig read_emulator(Section& root, std::uint64_t scenario_see
   c.window_us = e.integer("window_us", "µs").value_or(c.window_us);
   c.max_motion_px = e.number("max_motion_px", "px", c.max_motion_px);
   c.max_log_step = e.number("max_log_step", "log units", c.max_log_step);
-  c.max_log_error = e.number("max_log_error", "log units", c.max_log_error);
   const std::optional<long long> pieces = e.integer("max_pieces", "pieces per step");
   if (pieces && (*pieces < 1 || *pieces > 4096)) e.fail("max_pieces", "must lie in [1, 4096] (pieces per step)");
   c.max_pieces = static_cast<int>(pieces.value_or(c.max_pieces));

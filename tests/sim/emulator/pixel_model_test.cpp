@@ -158,54 +158,6 @@ TEST(PixelModel, ClosedFormMatchesAnIndependentOdeSolver) {
   EXPECT_LT(max_err, 0.02);
 }
 
-TEST(PixelModel, ErrorDrivenPieceCountKeepsTheStepErrorUnderItsBound) {
-  // GIVEN random steps, from 0.5 µs LED ramps over two decades of light to slow 100 µs changes,
-  // from any start V, with comparators out of reach (high thresholds)
-  EmulatorConfig c = EmulatorConfig::evk4();
-  c.pixel.threshold_on = 50.0;
-  c.pixel.threshold_off = 50.0;
-  c.pixel.threshold_sigma = 0.0;
-  EmulatorConfig fine = c;
-  fine.max_log_step = 0.002;
-  fine.max_pieces = 4096;
-  fine.max_log_error = 0.0;
-  EmulatorConfig old = c;
-  old.max_log_error = 0.0;
-  const PixelModel adaptive(c, kSmall);
-  const PixelModel reference(fine, kSmall);
-  const PixelModel by_step(old, kSmall);
-  std::mt19937_64 rng(23);
-  std::uniform_real_distribution<double> llux(std::log(0.05), std::log(20000.0));
-  std::uniform_real_distribution<double> ldur(std::log(0.5), std::log(100.0));
-  std::uniform_real_distribution<double> dv(-1.0, 1.0);
-  std::vector<RawEvent> out;
-  double worst_excess = 0.0;
-  int fewer = 0;
-  for (int trial = 0; trial < 2000; ++trial) {
-    const double i0 = std::exp(llux(rng));
-    const double i1 = std::exp(llux(rng));
-    const double h = std::exp(ldur(rng));
-    PixelState a;
-    adaptive.init(a, 0, i0, 0.0);
-    a.v += dv(rng);
-    PixelState r = a;
-    PixelState b = a;
-    // WHEN one step is integrated with the error-driven count, by max_log_step alone, and finely
-    adaptive.step(a, 0, h, i0, i1, out);
-    reference.step(r, 0, h, i0, i1, out);
-    by_step.step(b, 0, h, i0, i1, out);
-    // THEN the adaptive end value is within max_log_error of the converged one, or no worse than
-    // the max_log_step rule where that rule itself errs more (very bright, fast steps)
-    const double err = std::abs(a.v - r.v);
-    const double err_old = std::abs(b.v - r.v);
-    worst_excess = std::max(worst_excess, err - std::max(c.max_log_error, err_old));
-    fewer += (a.v != b.v) ? 1 : 0;
-  }
-  EXPECT_TRUE(out.empty());
-  EXPECT_LE(worst_excess, 0.0);
-  EXPECT_GT(fewer, 200);  // and it did take fewer pieces on many steps
-}
-
 TEST(PixelModel, DimPixelStepMatchesTheClosedFormInExtendedPrecision) {
   // GIVEN dim pixels (k·h ≪ 0.03, where 1 − e^{−kh} is taken from its Taylor series) and brighter
   // ones (the exp branch), one piece per step (|Δu| ≤ max_log_step), no crossing (high thresholds)

@@ -63,10 +63,6 @@ struct EmulatorConfig {
   double max_motion_px = 0.5;       ///< largest transmitter motion between two samples (px)
   double max_log_step = 0.25;       ///< largest change of ln I per integration piece (log units)
   int max_pieces = 64;              ///< cap on integration pieces per pixel and step
-  /// Fewer pieces where they would over-resolve: a step whose pixel barely responds (K = ∫k dt
-  /// small) gets only as many as keep the estimated error of V, K·(Δu/n)²/6, under this; never
-  /// more than max_log_step asks for. 0 = pieces by max_log_step alone (log units)
-  double max_log_error = 1e-3;
   /// Speed option (sparse emulator): a modulation ramp of duration r with 2π·cutoff_max_hz·r ≤ this
   /// is taken as a step at its middle instead of being integrated piece by piece; 0 = exact.
   /// 0.2 (r ≤ 2.6 µs with evk4) changes event counts by ≈ 2 % (dimensionless)

@@ -27,9 +27,7 @@
 // V_ref − θ_off by bracketed Newton iteration (closed form when s = 0:
 // x = ln((u0 − V0)/(u0 − c)) / k, the IEBCS formula without frames). step() cuts a step on which
 // I is linear into pieces of at most `max_log_step` change of u (nodes uniform in u, geometric
-// in I), which keeps the error of the affine-u and constant-k approximations at ~max_log_step²/8;
-// where the pixel barely follows the step (K = ∫k dt ≪ 1) into only as many pieces n as keep
-// their estimated error on V, K·(Δu/n)²/6, under `max_log_error`.
+// in I), which keeps the error of the affine-u and constant-k approximations at ~max_log_step²/8.
 #pragma once
 
 #include <cmath>
@@ -252,7 +250,6 @@ class PixelModel {
   Geometry geometry_;
   std::vector<double> normal_quantiles_;  // Φ⁻¹((i + ½)/4096), i = 0..4095
   double max_log_step_;
-  double max_log_error_;
   int max_pieces_;
   double k_slope_;  // k per lux of J (1/µs/lux)
   double k_min_;    // 1/µs
