@@ -83,8 +83,10 @@ SparseEmulator::SparseEmulator(const EmulatorConfig& config, const IrradianceSou
   // Per-pixel state is created only where the light changes (state()): the array is reserved,
   // not written, and costs memory only where it is used.
   const std::size_t n = background_.size();
-  states_ = LazyPixelArray<PixelState>(n);
-  drive_ = LazyPixelArray<DriveState>(n);
+  tiles_x_ = (static_cast<std::uint32_t>(geometry_.width) + 7U) / 8U;
+  const std::size_t slots = static_cast<std::size_t>(tiles_x_) * ((static_cast<std::size_t>(geometry_.height) + 7U) / 8U) * 64U;
+  states_ = LazyPixelArray<PixelState>(slots);
+  drive_ = LazyPixelArray<DriveState>(slots);
   stored_ = PixelBits(n);
   special_ = PixelBits(n);
   noisy_ = PixelBits(n);
@@ -93,7 +95,7 @@ SparseEmulator::SparseEmulator(const EmulatorConfig& config, const IrradianceSou
 PixelState SparseEmulator::pixel(std::uint16_t x, std::uint16_t y) const {
   if (!geometry_.contains(x, y)) throw std::out_of_range("SparseEmulator::pixel: outside the array");
   const auto index = static_cast<std::uint32_t>(static_cast<std::size_t>(y) * geometry_.width + x);
-  return stored_.test(index) ? states_[index] : virtual_state(index);
+  return stored_.test(index) ? states_[slot(index)] : virtual_state(index);
 }
 
 PixelState SparseEmulator::virtual_state(std::uint32_t index) const {
@@ -114,15 +116,15 @@ PixelState SparseEmulator::virtual_state(std::uint32_t index) const {
 
 void SparseEmulator::store(std::uint32_t index, const PixelState& s) {
   if (special_.test(index)) drop_carry(index);
-  ::new (&states_[index]) PixelState(s);
+  ::new (&states_[slot(index)]) PixelState(s);
   stored_.set(index);
   special_.set(index);
   ++stored_pixels_;
 }
 
-PixelState& SparseEmulator::state(std::uint32_t index) {
+PixelState& SparseEmulator::state(std::uint32_t index, std::uint32_t at) {
   if (!stored_.test(index)) store(index, virtual_state(index));
-  return states_[index];
+  return states_[at];
 }
 
 void SparseEmulator::add_carry(std::uint32_t index, double t, double t_blind) {
@@ -228,12 +230,12 @@ void SparseEmulator::run_window(TimeUs w0_us, TimeUs w1_us, const EventSink& sin
   // again next window: their scheduling waits until that is known (saves a heap entry each).
   const std::uint32_t last_point = grid_.back().serial;
   for (std::uint32_t index : deferred_) {
-    if (drive_[index].drive_window != window_serial_) schedule(index, states_[index]);
+    if (drive_[slot(index)].drive_window != window_serial_) schedule(index, states_[slot(index)]);
   }
   deferred_.clear();
   for (std::uint32_t index : driven_) {
-    PixelState& s = states_[index];
-    const DriveState& d = drive_[index];
+    PixelState& s = states_[slot(index)];
+    const DriveState& d = drive_[slot(index)];
     if (s.t == w1 && d.cache_serial == last_point && d.i_cache != background_[index]) {
       deferred_.push_back(index);
     } else {
@@ -271,7 +273,7 @@ void SparseEmulator::apply_free_noise(double w1) {
       apply_virtual_noise(first, w1);
       continue;
     }
-    PixelState& s = states_[n.index];
+    PixelState& s = states_[slot(n.index)];
     const auto bg = static_cast<double>(background_[n.index]);
     for (std::uint32_t k = first; k != kNone; k = noise_events_[k].next) {
       NoiseEvent& m = noise_events_[k];
@@ -316,7 +318,7 @@ void SparseEmulator::apply_virtual_noise(std::uint32_t first, double w1) {
     return;
   }
   store(index, s);
-  schedule(index, states_[index]);
+  schedule(index, states_[slot(index)]);
 }
 
 void SparseEmulator::run_due(double w1) {
@@ -331,7 +333,7 @@ void SparseEmulator::run_due(double w1) {
   for (std::size_t i = 0; i < n_bucket; ++i) {
     if (i + kPrefetchAhead < n_bucket) prefetch_state(bucket[i + kPrefetchAhead].index);
     const HeapEntry& e = bucket[i];
-    if (states_[e.index].generation == e.generation) due_.push_back(e.index);  // else stale
+    if (states_[slot(e.index)].generation == e.generation) due_.push_back(e.index);  // else stale
   }
   bucket.clear();
   std::sort(due_.begin(), due_.end());
@@ -340,7 +342,7 @@ void SparseEmulator::run_due(double w1) {
   for (std::size_t i = 0; i < n_due; ++i) {
     if (i + kPrefetchAhead < n_due) prefetch_state(due_[i + kPrefetchAhead]);
     const std::uint32_t index = due_[i];
-    PixelState& s = states_[index];
+    PixelState& s = states_[slot(index)];
     model_.advance_free(s, index, w1, out);
     schedule(index, s);
   }
@@ -576,7 +578,7 @@ void SparseEmulator::draw_noise(double w0, double w1) {
   }
 }
 
-void SparseEmulator::prefetch_state(std::uint32_t index) const noexcept { prefetch(&states_[index]); }
+void SparseEmulator::prefetch_state(std::uint32_t index) const noexcept { prefetch(&states_[slot(index)]); }
 
 void SparseEmulator::apply_noise(std::uint32_t index, PixelState& s, NoiseEvent& n, double lux, bool free) {
   n.consumed = true;
@@ -661,7 +663,8 @@ void SparseEmulator::drive_steps() {
       for (int y = y0; y <= y1; ++y) {
         for (int x = x0; x <= x1; ++x) {
           const auto index = static_cast<std::uint32_t>(y * width + x);
-          DriveState& d = drive_[index];
+          const std::uint32_t at = slot(static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y));
+          DriveState& d = drive_[at];
           // i_cache holds the pixel's irradiance at grid point cache_serial (value before it):
           // it doubles as the "already done for another transmitter" mark of this step.
           if (d.cache_serial == grid_[g + 1].serial) continue;
@@ -672,7 +675,7 @@ void SparseEmulator::drive_steps() {
           d.cache_serial = grid_[g + 1].serial;
           d.i_cache = static_cast<float>(ib);
           if (ia == bg && ib == bg) continue;  // unlit on this step: stays free (u_cache not kept)
-          PixelState& s = state(index);
+          PixelState& s = state(index, at);
           // A cached start that is not the background was the end of a lit step, whose u_cache
           // was kept.
           const double ua = (ia == bg) ? s.u_bg : cached ? d.u_cache : model_.log_intensity(ia);

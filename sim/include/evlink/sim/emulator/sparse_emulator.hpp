@@ -158,8 +158,8 @@ class SparseEmulator final : public EventEmulator {
   [[nodiscard]] std::uint32_t first_noise(std::uint32_t index) const noexcept;
   std::uint32_t& noise_head(std::uint32_t index);
   void reset_noise_index(std::size_t events);
-  /// The pixel's stored state, created from virtual_state() at the first call.
-  PixelState& state(std::uint32_t index);
+  /// The pixel's stored state (at = slot(index)), created from virtual_state() at the first call.
+  PixelState& state(std::uint32_t index, std::uint32_t at);
   /// The state of a pixel without a stored one: settled on its background, blind if carried.
   [[nodiscard]] PixelState virtual_state(std::uint32_t index) const;
   void store(std::uint32_t index, const PixelState& s);
@@ -182,6 +182,16 @@ class SparseEmulator final : public EventEmulator {
   NoiseField noise_;
   OutputStage output_;
   EmulatorStats stats_{};
+  // Stored per-pixel data lies in tiles of 8 × 8 pixels (a tile of states is one 4 KiB page),
+  // so that the pixels under an LED and along its path share few pages (TLB reach).
+  std::uint32_t tiles_x_ = 0;
+  [[nodiscard]] std::uint32_t slot(std::uint32_t x, std::uint32_t y) const noexcept {
+    return (((y >> 3U) * tiles_x_ + (x >> 3U)) << 6U) | ((y & 7U) << 3U) | (x & 7U);
+  }
+  [[nodiscard]] std::uint32_t slot(std::uint32_t index) const noexcept {
+    const std::uint32_t y = index / static_cast<std::uint32_t>(geometry_.width);
+    return slot(index - y * static_cast<std::uint32_t>(geometry_.width), y);
+  }
   LazyPixelArray<PixelState> states_;  // 64 B/px, one cache line each; valid where stored_
   LazyPixelArray<DriveState> drive_;   // same index; zero = never visited
   PixelBits stored_;                   // states_[i] holds pixel i's state
