@@ -25,7 +25,7 @@
 //     thinned by the optional ERC and passed to the sink. Events stamped past the window wait for
 //     the next one.
 // Memory: per-pixel state (64 + 24 B/px) only where the light has changed (lazily committed pages;
-// 4 KiB = 64 pixels of state), 1 + 1 + 1 bit/px of flags, the background and the alias tables,
+// the states of an 8 × 8-pixel tile are one 4 KiB page), 1 + 1 + 1 bit/px of flags, the background and the alias tables,
 // one window of events and the wheel of unsettled pixels; nothing grows with the run length.
 // Determinism: per-pixel parameters and latency draws are hashed from (seed, pixel, ordinal); the
 // noise arrivals use a seeded sequential generator; processing order is fixed. Same seed → same
