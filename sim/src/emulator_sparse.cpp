@@ -155,16 +155,19 @@ void SparseEmulator::expire_carries(double w0) {
   }
 }
 
+std::uint32_t SparseEmulator::noise_slot(std::uint32_t index) const noexcept {
+  // Fibonacci hashing (the product's high bits), linear probing to the pixel's slot or a free one.
+  std::uint32_t h = (index * 0x9E3779B1U) >> noise_shift_;
+  while (noise_slots_[h].index != index && noise_slots_[h].index != kNone) h = (h + 1) & noise_mask_;
+  return h;
+}
+
 std::uint32_t SparseEmulator::first_noise(std::uint32_t index) const noexcept {
-  if (!noisy_.test(index)) return kNone;
-  for (std::uint32_t h = (index * 0x9E3779B1U) & noise_mask_;; h = (h + 1) & noise_mask_) {
-    if (noise_slots_[h].index == index) return noise_slots_[h].head;
-  }
+  return noisy_.test(index) ? noise_slots_[noise_slot(index)].head : kNone;
 }
 
 std::uint32_t& SparseEmulator::noise_head(std::uint32_t index) {
-  std::uint32_t h = (index * 0x9E3779B1U) & noise_mask_;
-  while (noise_slots_[h].index != index && noise_slots_[h].index != kNone) h = (h + 1) & noise_mask_;
+  const std::uint32_t h = noise_slot(index);
   if (noise_slots_[h].index == kNone) {
     noise_slots_[h] = NoiseSlot{index, kNone};
     noisy_.set(index);
@@ -175,9 +178,11 @@ std::uint32_t& SparseEmulator::noise_head(std::uint32_t index) {
 void SparseEmulator::reset_noise_index(std::size_t events) {
   // At most half full, so that probes stay short; the table is small (8 B per slot).
   std::size_t size = 16;
-  while (size < 2 * events) size *= 2;
+  int bits = 4;
+  for (; size < 2 * events; size *= 2) ++bits;
   noise_slots_.assign(size, NoiseSlot{kNone, kNone});
   noise_mask_ = static_cast<std::uint32_t>(size - 1);
+  noise_shift_ = 32 - bits;
 }
 
 std::uint32_t SparseEmulator::next_serial(std::uint32_t& counter) { return ++counter; }
@@ -291,7 +296,7 @@ void SparseEmulator::emit_untouched_noise(NoiseEvent& n, double w1) {
   // nothing of the pixel changes except that it is blind until then. That matters only if the
   // blind period outlasts this window (no other noise event hits the pixel in this one).
   n.consumed = true;
-  const double latency = model_.latency_us(noise_latency_bits(n));
+  const double latency = model_.latency_us(n.bits);
   output_.buffer().push_back(model_.event_at(n.index, n.t + latency, n.on, n.kind));
   const double t_blind = model_.blind_until(n.t, latency);
   if (t_blind > w1) add_carry(n.index, n.t, t_blind);
@@ -592,7 +597,7 @@ void SparseEmulator::apply_noise(std::uint32_t index, PixelState& s, NoiseEvent&
       return;
     }
   }
-  if (!model_.noise(s, index, n.kind, n.on, free, noise_latency_bits(n), output_.buffer())) ++stats_.noise_blind;
+  if (!model_.noise(s, index, n.kind, n.on, free, n.bits, output_.buffer())) ++stats_.noise_blind;
 }
 
 void SparseEmulator::schedule(std::uint32_t index, PixelState& s) {

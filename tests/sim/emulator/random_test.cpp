@@ -1,5 +1,5 @@
 // The emulator's random numbers: the Poisson sampler against its distribution, log k! against
-// lgamma, and the hashed draws' independence from visiting order.
+// lgamma, and the hashed uniforms' distribution over consecutive keys.
 #include "evlink/sim/emulator/random.hpp"
 
 #include <gtest/gtest.h>
@@ -67,17 +67,20 @@ TEST(Random, PoissonFollowsItsProbabilityMassFunction) {
   }
 }
 
-TEST(Random, HashedDrawsDoNotDependOnTheOrderOfEvaluation) {
-  std::vector<double> forward;
-  for (std::uint64_t i = 0; i < 1000; ++i) forward.push_back(hash_uniform(9, 4, i, 2));
-  for (std::uint64_t i = 1000; i-- > 0;) EXPECT_EQ(hash_uniform(9, 4, i, 2), forward[i]);
-  double mean = 0.0;
-  for (double u : forward) {
-    EXPECT_GT(u, 0.0);
-    EXPECT_LT(u, 1.0);
-    mean += u / 1000.0;
+TEST(Random, HashedUniformsAreUniformOverConsecutiveKeys) {
+  // GIVEN 100,000 draws keyed by consecutive pixel indices (as the per-pixel parameters are)
+  const int n = 100000;
+  std::vector<double> count(20, 0.0);
+  for (int i = 0; i < n; ++i) {
+    const double u = hash_uniform(9, 4, static_cast<std::uint64_t>(i), 2);
+    ASSERT_GT(u, 0.0);
+    ASSERT_LT(u, 1.0);
+    count[static_cast<std::size_t>(u * 20.0)] += 1.0;
   }
-  EXPECT_NEAR(mean, 0.5, 4.0 * std::sqrt(1.0 / 12.0 / 1000.0));
+  // THEN a chi-square over 20 equal cells stays below its 99.9 % point (19 dof: 43.8)
+  double chi2 = 0.0;
+  for (double c : count) chi2 += (c - n / 20.0) * (c - n / 20.0) / (n / 20.0);
+  EXPECT_LT(chi2, 43.8);
 }
 
 }  // namespace

@@ -9,10 +9,11 @@
 //          real sensor (5–8 Hz per pixel at 0.1 lux, ≈0.1 Hz at 161 lux; data/noise_*.npy).
 //   hot    r_H,k = R_hot for a seeded fraction of pixels, else 0; random polarity.
 // The superposition over the array is a Poisson process of rate R = Σ_k r_k(B_k): the sparse
-// emulator draws its next arrival with rate R, the kind with probability R_kind / R, and the pixel
-// it hits by Walker/Vose alias sampling of that kind's per-pixel rates (O(1) per noise event,
-// whatever the array size; hot pixels, which share one rate, by a uniform pick among them). On pixels lit by a transmitter (I > B) shot noise is thinned by
-// r_S(I)/r_S(B) ≤ 1. Every noise event then goes through the pixel (refractory, reset).
+// emulator draws its count per window and uniform instants, the kind of each event with
+// probability R_kind / R, and the pixel it hits by Walker/Vose alias sampling of that kind's
+// per-pixel rates (O(1) per noise event, whatever the array size; hot pixels, which share one
+// rate, by a uniform pick among them). On pixels lit by a transmitter (I > B) shot noise is
+// thinned by r_S(I)/r_S(B) ≤ 1. Every noise event then goes through the pixel (refractory, reset).
 #pragma once
 
 #include <cstdint>

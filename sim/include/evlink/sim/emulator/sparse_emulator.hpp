@@ -27,8 +27,9 @@
 // Memory: per-pixel state (64 + 24 B/px) only where the light has changed (lazily committed pages;
 // the states of an 8 × 8-pixel tile are one 4 KiB page), 1 + 1 + 1 bit/px of flags, the background and the alias tables,
 // one window of events and the wheel of unsettled pixels; nothing grows with the run length.
-// Determinism: per-pixel parameters and latency draws are hashed from (seed, pixel, ordinal); the
-// noise arrivals use a seeded sequential generator; processing order is fixed. Same seed → same
+// Determinism: per-pixel parameters and signal latencies are hashed from (seed, pixel, ordinal);
+// the noise (counts, instants, pixels, latencies) uses a seeded sequential generator, drawn per
+// fixed window; processing order is fixed. Same seed → same
 // events, whatever the window length the caller's generate() calls add up to.
 #pragma once
 
@@ -157,6 +158,7 @@ class SparseEmulator final : public EventEmulator {
   /// First noise event of the pixel in this window, or none.
   [[nodiscard]] std::uint32_t first_noise(std::uint32_t index) const noexcept;
   std::uint32_t& noise_head(std::uint32_t index);
+  [[nodiscard]] std::uint32_t noise_slot(std::uint32_t index) const noexcept;
   void reset_noise_index(std::size_t events);
   /// The pixel's stored state (at = slot(index)), created from virtual_state() at the first call.
   PixelState& state(std::uint32_t index, std::uint32_t at);
@@ -166,9 +168,6 @@ class SparseEmulator final : public EventEmulator {
   void add_carry(std::uint32_t index, double t, double t_blind);
   void drop_carry(std::uint32_t index);
   void expire_carries(double w0);
-  [[nodiscard]] std::uint64_t noise_latency_bits(const NoiseEvent& n) const noexcept {
-    return n.bits;
-  }
   std::uint32_t next_serial(std::uint32_t& counter);
   void renumber_if_needed();
   void prefetch_state(std::uint32_t index) const noexcept;
@@ -199,6 +198,7 @@ class SparseEmulator final : public EventEmulator {
   PixelBits noisy_;                    // has a noise event in this window (then in noise_slots_)
   std::vector<NoiseSlot> noise_slots_;  // pixel → first noise event of this window (open addressing)
   std::uint32_t noise_mask_ = 0;
+  int noise_shift_ = 28;
   std::vector<Carry> carries_;
   std::size_t stored_pixels_ = 0;
   TimeUs now_ = 0;
